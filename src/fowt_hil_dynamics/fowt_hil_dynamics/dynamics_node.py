@@ -25,7 +25,6 @@ from fowt_hil_msgs.srv import ResetState, SetMode
 from . import hil_loop, names, scaling
 from .model import load_floater
 from .rosutil import (
-    SAMPLE_QOS,
     STATUS_QOS,
     ConfigurationError,
     DiagnosticsReporter,
@@ -63,8 +62,8 @@ PARAMS = [
 
 
 class DynamicsNode(Node):
-    def __init__(self):
-        super().__init__('dynamics')
+    def __init__(self, **kwargs):
+        super().__init__('dynamics', **kwargs)
         p = declare_parameters(self, PARAMS)
         self.prefix = turbine_prefix(self)
         self.frame = names.platform_frame(self.prefix)
@@ -85,18 +84,16 @@ class DynamicsNode(Node):
         self._last_stamp_ns = 0
         self._logged_faults = 0
 
-        self._state_msg = JointState()
-        self._state_msg.name = list(names.joint_names(self.prefix))
-        self._state_msg.header.frame_id = self.frame
-        self._state_pub = self.create_publisher(JointState, names.PLATFORM_JOINT_STATES,
-                                                SAMPLE_QOS)
+        self._joint_names = list(names.joint_names(self.prefix))
+        self.sample_loop = SampleLoop(self)
+        self._state_pub = self.sample_loop.create_publisher(JointState,
+                                                            names.PLATFORM_JOINT_STATES)
         self._status_pub = self.create_publisher(HilStatus, names.HIL_STATUS, STATUS_QOS)
         self.create_service(SetMode, '~/set_mode', self._on_set_mode)
         self.create_service(ResetState, '~/reset', self._on_reset)
         self.create_timer(1.0 / p['status_rate'], self._publish_status)
         self.diagnostics = DiagnosticsReporter(self, 'dynamics', self._diagnose)
 
-        self.sample_loop = SampleLoop(self)
         self.sample_loop.add_subscription(WrenchStamped, names.AERO_WRENCH, self._on_aero)
         self.sample_loop.add_subscription(WrenchStamped, names.WAVE_WRENCH, self._on_wave,
                                           qos=WAVE_QOS)
@@ -124,8 +121,10 @@ class DynamicsNode(Node):
         if state is None:
             return
         self._last_stamp_ns = stamp
-        out = self._state_msg
+        out = JointState()  # a new message per sample: publish() hands it over
         set_stamp(out.header.stamp, stamp)
+        out.header.frame_id = self.frame
+        out.name = self._joint_names
         out.position = [state[0], state[1]]
         out.velocity = [state[2], state[3]]
         self._state_pub.publish(out)

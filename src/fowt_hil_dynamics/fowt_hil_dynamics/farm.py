@@ -41,7 +41,16 @@ NODE_CLASSES = {
     'dynamics': 'fowt_hil_dynamics.dynamics_node:DynamicsNode',
     'robot_command': 'fowt_hil_dynamics.robot_command_node:RobotCommandNode',
     'forcing': 'fowt_hil_dynamics.forcing_node:ForcingNode',
+    'recorder': 'fowt_hil_dynamics.recorder_node:RecorderNode',
 }
+TURBINE_TOPICS = '/wt[0-9]+/.*'
+LOOP_PRIORITY = 50
+"""SCHED_FIFO priority of the turbines' 1 kHz loop threads in real time (ros2_control's default
+for its control thread); a scenario may set ``realtime_priority`` per node (0: normal)."""
+TURBINE_RECORDER_POLL_S = 0.004
+"""A turbine's recorder serialises and writes its in-process messages in batches this often:
+small enough not to hold up the next sample (~20 messages), large enough to run warm."""
+"""Topics a turbine's own recorder takes in the ``per_turbine`` layout (the global one the rest)."""
 PHASE_KINDS = ('decay', 'steady_wind')
 PHASE_QOS_DEPTH = 100
 """Phase markers are transient-local: a recorder that subscribes late still gets them all."""
@@ -136,6 +145,8 @@ def turbine_params(scenario: dict, index: int, identification_file: str | None) 
         params.update((scenario['turbine_nodes'].get(prefix) or {}).get(node) or {})
         if node == 'rig_sim':
             params['mode'] = scenario['clock']
+        if scenario['clock'] == 'realtime':
+            params.setdefault('realtime_priority', LOOP_PRIORITY)
         if node == 'force_estimator' and identification_file:
             params['identification_file'] = identification_file
         sections[f'/{prefix}/{node}'] = {'ros__parameters': params}
@@ -173,10 +184,20 @@ class FarmRun:
     def _params_file(self, prefix: str) -> Path:
         return self.out / 'params' / f'{prefix}.yaml'
 
+    @property
+    def turbine_recorders(self) -> bool:
+        """per_turbine: each turbine's process records its own topics in-process."""
+        return self.record and self.layout == 'per_turbine'
+
     def write_params(self, identification: dict[str, str]) -> None:
         (self.out / 'params').mkdir(parents=True, exist_ok=True)
         for index, prefix in zip(self.scenario['turbines'], self.prefixes, strict=True):
             content = turbine_params(self.scenario, index, identification.get(prefix))
+            if self.turbine_recorders:
+                content[f'/{prefix}/recorder'] = {'ros__parameters': {
+                    **(self.scenario['global_nodes'].get('recorder') or {}),
+                    'output': str(self.out / 'bag' / prefix), 'include_regex': f'/{prefix}/.*',
+                    'poll_period': TURBINE_RECORDER_POLL_S}}
             self._params_file(prefix).write_text(yaml.safe_dump(content, sort_keys=False))
 
     def start_nodes(self, prefix: str, nodes: list[str]) -> None:
@@ -381,8 +402,13 @@ class FarmRun:
         self.open_node()
         self.write_params({})
         if self.record:
-            self._start('recorder', [process.resolve_executable('recorder'), *process.ros_args(
-                params={'output': str(self.out / 'bag')})])
+            params = {**(sc['global_nodes'].get('recorder') or {}), 'output': str(self.out / 'bag')}
+            if self.turbine_recorders:  # DIR/bag holds one bag per recording process
+                params.update(output=str(self.out / 'bag' / 'global'),
+                              exclude_regex=TURBINE_TOPICS)
+                (self.out / 'bag').mkdir(parents=True, exist_ok=True)
+            self._start('recorder', [process.resolve_executable('recorder'),
+                                     *process.ros_args(params=params)])
         for prefix in self.prefixes:
             self._start(f'{prefix}_rig_sim', [process.resolve_executable('rig_sim'),
                                               *process.ros_args(namespace=f'/{prefix}',
@@ -391,6 +417,12 @@ class FarmRun:
                             + ([('recorder', '/')] if self.record else []))
         self.write_params(self.identify())
         rest = [n for n in TURBINE_NODES if n != 'rig_sim']
+        if self.layout == 'per_turbine':
+            # the rig joins its turbine's process: the whole loop then runs in one thread
+            rigs = [p for p in self.procs if p.name.endswith('_rig_sim')]
+            process.stop_all(rigs)
+            self.procs = [p for p in self.procs if p not in rigs]
+            rest = list(TURBINE_NODES) + (['recorder'] if self.turbine_recorders else [])
         for prefix in self.prefixes:
             self.start_nodes(prefix, rest)
         self.wait_for_nodes([(n, f'/{p}') for p in self.prefixes for n in rest])

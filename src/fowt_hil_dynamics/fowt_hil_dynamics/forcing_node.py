@@ -46,8 +46,8 @@ PARAMS = [
 
 
 class ForcingNode(Node):
-    def __init__(self):
-        super().__init__('forcing')
+    def __init__(self, **kwargs):
+        super().__init__('forcing', **kwargs)
         p = declare_parameters(self, PARAMS)
         self.prefix = turbine_prefix(self)
         try:

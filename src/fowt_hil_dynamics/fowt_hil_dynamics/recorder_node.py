@@ -1,18 +1,23 @@
-"""``recorder`` node (global): every topic of the graph into a rosbag2 directory with MCAP storage.
+"""``recorder`` node: topics of the graph into a rosbag2 directory with MCAP storage.
 
-Usage: ``recorder --ros-args -p output:=DIR/bag`` (the directory must not exist yet).
+Usage: ``recorder --ros-args -p output:=DIR/bag`` (the directory must not exist yet). The farm
+runs one globally; in the ``per_turbine`` layout each turbine's process also hosts one for that
+turbine's topics (``include_regex``), which then receives the 1 kHz streams in-process (no DDS
+hop: the cheapest way to record 10 000 messages per second on two cores, as rosbag2's
+composable recorder does) and writes its own bag beside the global one.
 
 - The graph is re-scanned every ``rescan_period``; each new topic whose name matches
   ``include_regex`` and not ``exclude_regex`` gets a raw subscription (serialized CDR bytes, never
   deserialised) with the QoS adapted to its publishers, as ``ros2 bag record`` does: reliable only
   if every publisher offers it, transient local only if every publisher offers it. The offered QoS
   profiles are recorded in the bag.
-- A dedicated thread takes every queued message of every subscription each ``poll_period`` and
-  appends it to the bag (:class:`fowt_hil_dynamics.bagio.ChunkedBagWriter`). A recorder needs
-  throughput, not latency: taking in batches avoids a wake-up per message at 10 kHz (a message
-  costs one take and one append), and ``queue_depth`` per subscription absorbs the gaps.
-  Subscriptions are served only by that thread (their callback group is never executed by the
-  executor).
+- The process's 1 kHz loop (:class:`fowt_hil_dynamics.rosutil.SampleLoop`) takes every queued
+  message of every subscription each ``poll_period`` and appends it to the bag
+  (:class:`fowt_hil_dynamics.bagio.ChunkedBagWriter`); messages published in the same process
+  arrive serialized as they are published. A recorder needs throughput, not latency: taking in
+  batches avoids a wake-up per message (a message costs one take and one append), and
+  ``queue_depth`` per subscription absorbs the gaps. The log time of a message is when the
+  recorder took it (at most ``poll_period`` after its reception); analyses use header stamps.
 - Every ``flush_period`` the pending MCAP chunk goes to the file, so a killed recorder loses at
   most that much (``fowt-bag-recover BAGDIR`` rebuilds the bag). SIGINT/SIGTERM finalise the bag
   (summary, ``metadata.yaml``) and log the per-topic message counts.
@@ -30,8 +35,8 @@ import re
 import sys
 import threading
 import time
-from contextlib import ExitStack
 from pathlib import Path
+from typing import Callable
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
@@ -42,7 +47,7 @@ from .rosutil import (
     ConfigurationError,
     DiagnosticsReporter,
     NodeParam,
-    _DedicatedGroup,
+    SampleLoop,
     declare_parameters,
     run_node,
 )
@@ -88,72 +93,59 @@ def _adapted_qos(infos, depth: int) -> QoSProfile:
                       else DurabilityPolicy.VOLATILE)
 
 
-class _TakeLoop:
-    """Thread that takes raw messages from the recorder's subscriptions and writes them."""
+class _BagSink:
+    """The bag side of the recorder: topics, writes, periodic flushes, finalisation.
 
-    def __init__(self, node: 'RecorderNode', writer: bagio.ChunkedBagWriter, period: float):
+    Writes come from the sample loop (or, with ``dispatch:=executor``, the executor), topics are
+    added by the executor's graph scan: one lock orders them. A failed write stops recording
+    and the process, with the command that rebuilds what was flushed.
+    """
+
+    def __init__(self, node: 'RecorderNode', writer: bagio.ChunkedBagWriter):
         self._node = node
         self._writer = writer
-        self._period = period
         self._lock = threading.Lock()
-        self._pending: list[tuple] = []
-        self._running = True
         self.error: BaseException | None = None
-        self._thread = threading.Thread(target=self._run, name='recorder_take', daemon=True)
 
-    def add(self, subscription, topic: str, msgtype: str, offered) -> None:
-        """Hand a new subscription to the loop (any thread); it starts taking on its next cycle."""
+    def callback(self, topic: str, msgtype: str, offered) -> Callable[[bytes], None]:
         with self._lock:
-            self._pending.append((subscription, topic, msgtype, offered))
+            connection = self._writer.add_topic(topic, msgtype, offered)
 
-    def start(self) -> None:
-        self._thread.start()
+        def write(data: bytes) -> None:
+            with self._lock:
+                if self.error is not None or self._writer is None:
+                    return
+                try:
+                    self._writer.write(connection, time.time_ns(), data)
+                except Exception as exc:
+                    self._fail(exc)
+        return write
 
-    def stop(self, timeout: float = 20.0) -> None:
-        """Take what is queued, finalise the bag, end the thread."""
-        self._running = False
-        self._thread.join(timeout)
+    def flush(self) -> None:
+        with self._lock:
+            if self._writer is not None and self.error is None:
+                try:
+                    self._writer.maybe_flush()
+                except Exception as exc:
+                    self._fail(exc)
 
-    def _run(self) -> None:
-        writer = self._writer
-        entries: list[tuple] = []
-        try:
-            with ExitStack() as stack:
-                stack.enter_context(self._node.context.handle)
-                deadline = time.monotonic()
-                while True:
-                    running = self._running
-                    with self._lock:
-                        pending, self._pending = self._pending, []
-                    for sub, topic, msgtype, offered in pending:
-                        stack.enter_context(sub.handle)  # keeps the handle alive while taken from
-                        entries.append((sub.handle, sub.msg_type,
-                                        writer.add_topic(topic, msgtype, offered)))
-                    for handle, msg_type, connection in entries:
-                        while (taken := handle.take_message(msg_type, True)) is not None:
-                            stamp = taken[1].get('received_timestamp') or time.time_ns()
-                            writer.write(connection, stamp, taken[0])
-                    writer.maybe_flush()
-                    if not running:
-                        break
-                    deadline += self._period
-                    delay = deadline - time.monotonic()
-                    if delay > 0.0:
-                        time.sleep(delay)
-                    else:
-                        deadline = time.monotonic()
-                writer.close()
-        except Exception as exc:  # surfaced by run_node (exit code 1): a recorder that cannot write
-            self.error = exc
-            self._node.get_logger().fatal(
-                f'recorder stopped: {exc!r}; what was flushed can be rebuilt with '
-                f'`fowt-bag-recover {self._writer.path}`')
-            self._node.context.try_shutdown()
+    def _fail(self, exc: BaseException) -> None:
+        self.error = exc
+        self._node.get_logger().fatal(
+            f'recorder stopped: {exc!r}; what was flushed can be rebuilt with '
+            f'`fowt-bag-recover {self._writer.path}`')
+        self._node.context.try_shutdown()
+
+    def close(self) -> None:
+        with self._lock:
+            if self._writer is not None and self.error is None:
+                self._writer.close()
+            self._writer = None
 
 
 class RecorderNode(Node):
-    def __init__(self):
-        super().__init__('recorder')
+    def __init__(self, **kwargs):
+        super().__init__('recorder', **kwargs)
         p = declare_parameters(self, PARAMS)
         if not p['output']:
             raise ConfigurationError('node recorder: parameter output is required '
@@ -171,11 +163,18 @@ class RecorderNode(Node):
             raise ConfigurationError(f'node recorder: parameter output: {exc}') from None
         self._writer = writer
         self._depth = p['queue_depth']
-        self._group = _DedicatedGroup()
         self._seen: set[str] = set()
-        self.sample_loop = _TakeLoop(self, writer, p['poll_period'])
+        self._sink = _BagSink(self, writer)
+        self._poll = p['poll_period']
+        self._flush_ns = round(p['flush_period'] * 1e9)
+        self.sample_loop = SampleLoop(self)
+        self._polled: list = []
+        if self.sample_loop.dedicated:
+            self.sample_loop.start()
+            self.sample_loop.call_at(time.monotonic_ns() + self._flush_ns, self._flush)
+        else:
+            self.create_timer(p['flush_period'], self._sink.flush)
         self._scan()
-        self.sample_loop.start()
         self.create_timer(p['rescan_period'], self._scan)
         self.diagnostics = DiagnosticsReporter(self, 'recorder', self._diagnose)
         self.get_logger().info(f'recording into {self.bag_dir}')
@@ -204,24 +203,32 @@ class RecorderNode(Node):
             except (ValueError, ImportError, AttributeError) as exc:
                 self.get_logger().warning(f'not recording {topic} ({msgtype}): {exc}')
                 continue
-            sub = self.create_subscription(cls, topic, lambda _: None,
-                                           _adapted_qos(infos, self._depth),
-                                           callback_group=self._group, raw=True)
-            self.sample_loop.add(sub, topic, msgtype, [_offered(i) for i in infos])
+            write = self._sink.callback(topic, msgtype, [_offered(i) for i in infos])
+            self._polled.append(self.sample_loop.add_subscription(
+                cls, topic, write, _adapted_qos(infos, self._depth), raw=True,
+                poll_period=self._poll))
+
+    def _flush(self) -> None:
+        """Sample-loop timer: hand the pending chunk to the file every ``flush_period``."""
+        self._sink.flush()
+        self.sample_loop.call_at(time.monotonic_ns() + self._flush_ns, self._flush)
 
     def _diagnose(self):
-        loop = self.sample_loop
-        if loop.error is not None:
-            return DiagnosticStatus.ERROR, f'not recording: {loop.error}', {}
+        if self._sink.error is not None:
+            return DiagnosticStatus.ERROR, f'not recording: {self._sink.error}', {}
         counts = dict(self._writer.counts)  # copy: the take thread adds topics
         return DiagnosticStatus.OK, f'recording into {self.bag_dir}', {
             'topics': len(counts), 'messages': sum(counts.values())}
 
     def shutdown(self) -> None:
+        """Stop the loop's share, take what is still queued, finalise the bag."""
         self.sample_loop.stop()
+        if self.sample_loop.dedicated:
+            self.sample_loop.take_now()
+        self._sink.close()
         counts = dict(self._writer.counts)
         log = self.get_logger()
-        state = 'could not be finalised' if self.sample_loop.error else 'finalised'
+        state = 'could not be finalised' if self._sink.error else 'finalised'
         log.info(f'bag {self.bag_dir} {state}: {sum(counts.values())} messages on '
                  f'{len(counts)} topics')
         for topic, count in sorted(counts.items()):

@@ -21,7 +21,6 @@ from std_srvs.srv import SetBool, Trigger
 from . import commander as cmd
 from . import names
 from .rosutil import (
-    SAMPLE_QOS,
     DiagnosticsReporter,
     NodeParam,
     SampleLoop,
@@ -58,8 +57,8 @@ PARAMS = [
 
 
 class RobotCommandNode(Node):
-    def __init__(self):
-        super().__init__('robot_command')
+    def __init__(self, **kwargs):
+        super().__init__('robot_command', **kwargs)
         p = declare_parameters(self, PARAMS)
         self.prefix = turbine_prefix(self)
         limits = (cmd.AxisLimits(p['surge_min'], p['surge_max'], p['surge_speed'],
@@ -74,15 +73,13 @@ class RobotCommandNode(Node):
         self._joints = list(names.joint_names(self.prefix))
         self._lock = threading.Lock()
         self.rejected_inputs = 0
-        self._out = JointState()
-        self._out.name = self._joints
-        self._out.header.frame_id = names.platform_frame(self.prefix)
-        self._pub = self.create_publisher(JointState, names.ROBOT_COMMAND, SAMPLE_QOS)
+        self._frame = names.platform_frame(self.prefix)
+        self.sample_loop = SampleLoop(self)
+        self._pub = self.sample_loop.create_publisher(JointState, names.ROBOT_COMMAND)
         self.create_service(SetBool, '~/arm', self._on_arm)
         self.create_service(Trigger, '~/estop', self._service(self.core.estop, warn=True))
         self.create_service(Trigger, '~/reset_estop', self._service(self.core.reset_estop))
         self.diagnostics = DiagnosticsReporter(self, 'robot_command', self._diagnose)
-        self.sample_loop = SampleLoop(self)
         self.sample_loop.add_subscription(JointState, names.PLATFORM_JOINT_STATES,
                                           self._on_platform)
         self.sample_loop.add_subscription(JointState, names.ROBOT_JOINT_STATES,
@@ -123,8 +120,10 @@ class RobotCommandNode(Node):
     def _publish(self, stamp: int, out) -> None:
         if out is None:
             return
-        msg = self._out
+        msg = JointState()  # a new message per sample: publish() hands it over
         set_stamp(msg.header.stamp, stamp)
+        msg.header.frame_id = self._frame
+        msg.name = self._joints
         msg.position, msg.velocity = out
         self._pub.publish(msg)
 

@@ -4,20 +4,27 @@
   (description, range); invalid values stop the node at start-up with a message naming them;
   :func:`node_params` declares a pure core's parameter table the same way.
 - :data:`SAMPLE_QOS` / :data:`STATUS_QOS`: the QoS of the 1 kHz streams and of the status topics.
-- :class:`SampleLoop`: the 1 kHz path. Stock executors deliver only ~600-700 callbacks/s here
-  (ENVIRONMENT.md), so the sample-driven subscriptions are served by a dedicated thread that blocks
-  on a wait set holding only them and takes messages directly. Their callback group never lets the
-  node's executor touch them; services, parameters and 10 Hz status timers stay on the executor.
+- :class:`SampleLoop` / :class:`SamplePublisher`: the 1 kHz path. Stock executors deliver only
+  ~600-700 callbacks/s here (ENVIRONMENT.md), so one thread per process (:class:`_ProcessLoop`)
+  blocks on a wait set holding only the sample-driven subscriptions of all its nodes, takes
+  messages directly, runs the rig's clock as one-shot timers and hands messages between nodes of
+  the same process without DDS. Services, parameters and status timers stay on the executor.
 - :func:`run_node`: the common ``main`` (init, spin, clean shutdown on SIGINT/SIGTERM, exit code 2
   with a clear message on a configuration error).
 """
 from __future__ import annotations
 
+import collections
+import ctypes
 import dataclasses
+import heapq
 import math
+import os
 import signal
+import struct
 import sys
 import threading
+import time
 from contextlib import ExitStack
 from typing import Any, Callable, Mapping, Sequence
 
@@ -29,12 +36,15 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
 
 from .names import prefix_from_namespace
 from .params import ParamSpec as CoreParam
 
 NS_PER_S = 1_000_000_000
+SWITCH_INTERVAL_S = 0.0005
+"""Longest time a thread holding the GIL makes the 1 kHz loop wait (Python's default: 5 ms)."""
 
 SAMPLE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE,
@@ -195,6 +205,12 @@ DISPATCH_PARAM = NodeParam(
     choices=('waitset', 'executor'))
 
 
+PRIORITY_PARAM = NodeParam(
+    'realtime_priority', 0, 'SCHED_FIFO priority of the process\'s 1 kHz loop thread (1-99; 0: '
+    'normal scheduling). Needs CAP_SYS_NICE or an rtprio limit; without them the node warns and '
+    'runs with normal scheduling', min=0, max=99)
+
+
 def dispatch_mode(node) -> str:
     """The node's ``dispatch`` parameter, declared on first use."""
     if not node.has_parameter(DISPATCH_PARAM.name):
@@ -202,82 +218,422 @@ def dispatch_mode(node) -> str:
     return node.get_parameter(DISPATCH_PARAM.name).value
 
 
-class SampleLoop:
-    """Serves the 1 kHz subscriptions of one node from a dedicated thread.
+class _Subscription:
+    """One 1 kHz subscription served by the process's loop thread."""
 
-    ``add_subscription`` creates a subscription whose callback runs in the loop thread as soon as
-    a message arrives; callbacks must be short and must not block. The loop holds only its own
-    subscriptions and a guard condition used to stop it. With the node parameter
-    ``dispatch:=executor`` the same subscriptions are ordinary ones served by the node's executor
-    (the stock rclpy path, kept as the benchmark's baseline).
+    __slots__ = ('sub', 'handle', 'callback', 'raw', 'owner', 'copies', 'stamp_offset', 'inbox')
+
+    def __init__(self, sub, callback: Callable, raw: bool, owner: 'SampleLoop',
+                 polled: bool = False):
+        self.sub = sub
+        self.handle = sub.handle
+        self.callback = callback
+        self.raw = raw
+        self.owner = owner
+        self.inbox: list | None = [] if polled else None
+        """Polled subscriptions: in-process messages kept until the next poll (serialised
+        then, in one batch, for a raw one)."""
+        self.copies: dict[int, None] = {}
+        """Stamps delivered in-process whose DDS copy has not been taken yet (insertion order)."""
+        fields = list(sub.msg_type.get_fields_and_field_types().items())
+        self.stamp_offset = 4 if fields and fields[0] == ('header', 'std_msgs/Header') else None
+
+    def expect_copy(self, stamp: int) -> None:
+        copies = self.copies
+        copies[stamp] = None
+        if len(copies) > _MAX_PENDING_COPIES:  # a copy that never came: forget the oldest
+            del copies[next(iter(copies))]
+
+    def take_all(self) -> None:
+        """Take every queued DDS message and call back, dropping copies of in-process ones;
+        a polled subscription first calls back with the in-process messages it kept."""
+        handle, msg_type, callback = self.handle, self.sub.msg_type, self.callback
+        if self.inbox:
+            inbox, self.inbox = self.inbox, []
+            for msg in inbox:
+                callback(serialize_message(msg) if self.raw else msg)
+        while True:
+            if self.copies and self.stamp_offset is not None:
+                taken = handle.take_message(msg_type, True)
+                if taken is None:
+                    return
+                sec, nanosec = _STAMP.unpack_from(taken[0], self.stamp_offset)
+                stamp = sec * NS_PER_S + nanosec
+                if stamp in self.copies:
+                    del self.copies[stamp]
+                    continue
+                callback(taken[0] if self.raw else deserialize_message(taken[0], msg_type))
+            else:
+                taken = handle.take_message(msg_type, self.raw)
+                if taken is None:
+                    return
+                callback(taken[0])
+
+
+_MAX_PENDING_COPIES = 4096
+_STAMP = struct.Struct('<iI')
+_IDLE_WAIT_NS = 200_000_000
+
+
+class _Timer:
+    """A one-shot callback at a monotonic time (ns), run by the loop thread."""
+
+    __slots__ = ('deadline', 'callback', 'owner', 'cancelled')
+
+    def __init__(self, deadline: int, callback: Callable, owner: 'SampleLoop'):
+        self.deadline = deadline
+        self.callback = callback
+        self.owner = owner
+        self.cancelled = False
+
+    def cancel(self) -> None:
+        self.cancelled = True
+
+    def __lt__(self, other: '_Timer') -> bool:
+        return self.deadline < other.deadline
+
+
+class _ProcessLoop:
+    """The one thread of a process (per rclpy context) that serves every node's 1 kHz path.
+
+    It blocks on a wait set holding the 1 kHz subscriptions of all nodes of the process and a
+    guard condition, runs one-shot timers (the rig's clock) and delivers in-process messages:
+    a :class:`SamplePublisher` hands its message to the subscriptions of the same process
+    directly, and they run in this thread, one after the other, after the callback that
+    published returns. A sample therefore runs down a turbine's whole chain in one thread when
+    its nodes share a process, with no DDS hop and no thread switch; DDS still carries every
+    message to the rest of the graph, and the DDS copy a local subscription also receives is
+    dropped by its stamp.
+    """
+
+    _instances: dict[int, '_ProcessLoop'] = {}
+    _instances_lock = threading.Lock()
+
+    @classmethod
+    def of(cls, context) -> '_ProcessLoop':
+        with cls._instances_lock:
+            loop = cls._instances.get(id(context))
+            if loop is None:
+                loop = cls._instances[id(context)] = cls(context)
+            return loop
+
+    def __init__(self, context):
+        self._context = context
+        with context.handle:
+            self._guard = _rclpy.GuardCondition(context.handle)
+        self._lock = threading.Condition()
+        self._subs: list[_Subscription] = []
+        self._polled: list[_Subscription] = []
+        self._local: dict[str, tuple[_Subscription, ...]] = {}
+        self._owners: set = set()
+        self._queue: collections.deque = collections.deque()
+        self._timers: list[_Timer] = []
+        self._changed = True
+        self._priority = 0
+        self._applied_priority = 0
+        self._priority_logger = None
+        self._iteration = 0
+        self._thread: threading.Thread | None = None
+        self._ident: int | None = None
+        self.error: BaseException | None = None
+
+    # --- any thread ----------------------------------------------------------------------------
+    def attach(self, owner: 'SampleLoop', entries: list[_Subscription],
+               polled: list[_Subscription], priority: int = 0) -> None:
+        """Serve ``entries`` from the wait set; ``polled`` only receive in-process messages
+        here (their owner takes the DDS ones on its own schedule). The loop thread runs at the
+        highest ``priority`` any owner asks for."""
+        with self._lock:
+            if priority > self._priority:
+                self._priority = priority
+                self._priority_logger = owner._node.get_logger()
+                self._changed = True
+            self._owners.add(owner)
+            self._subs.extend(entries)
+            self._polled.extend(polled)
+            self._reindex()
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._run, name='sample_loop',
+                                                daemon=True)
+                self._thread.start()
+        self._guard.trigger_guard_condition()
+
+    def detach(self, owner: 'SampleLoop', timeout: float) -> None:
+        """Remove ``owner``'s subscriptions, timers and queued messages; on return none of its
+        callbacks runs (unless called from one of them). The last owner stops the thread."""
+        with self._lock:
+            if owner not in self._owners:
+                return
+            self._owners.discard(owner)
+            self._subs = [e for e in self._subs if e.owner is not owner]
+            self._polled = [e for e in self._polled if e.owner is not owner]
+            self._reindex()
+            for timer in self._timers:
+                if timer.owner is owner:
+                    timer.cancelled = True
+            thread, last = self._thread, not self._owners
+            if last:
+                self._thread = None
+            target = self._iteration + 2
+        self._guard.trigger_guard_condition()
+        if thread is None or threading.get_ident() == self._ident:
+            return
+        if last:
+            thread.join(timeout)
+            with self._instances_lock:
+                if self._instances.get(id(self._context)) is self and not self._owners:
+                    del self._instances[id(self._context)]
+            return
+        with self._lock:
+            self._lock.wait_for(lambda: self._iteration >= target or self._thread is None,
+                                timeout)
+
+    def _reindex(self) -> None:
+        local: dict[str, list[_Subscription]] = {}
+        for entry in (*self._subs, *self._polled):
+            local.setdefault(entry.sub.topic_name, []).append(entry)
+        self._local = {topic: tuple(entries) for topic, entries in local.items()}
+        self._changed = True
+
+    def local_subscriptions(self, topic: str) -> tuple[_Subscription, ...]:
+        return self._local.get(topic, ())
+
+    def deliver(self, entries: tuple[_Subscription, ...], msg) -> None:
+        queue = self._queue
+        for entry in entries:
+            queue.append((entry, msg))
+        if threading.get_ident() != self._ident:
+            self._guard.trigger_guard_condition()
+
+    def call_at(self, deadline_ns: int, callback: Callable, owner: 'SampleLoop') -> _Timer:
+        timer = _Timer(int(deadline_ns), callback, owner)
+        with self._lock:
+            heapq.heappush(self._timers, timer)
+        if threading.get_ident() != self._ident:
+            self._guard.trigger_guard_condition()
+        return timer
+
+    # --- the loop thread -----------------------------------------------------------------------
+    def _apply_priority(self) -> None:
+        """SCHED_FIFO for the loop thread and, one below, for the executor (main) thread: the
+        loop needs the GIL, and a normal-priority thread holding it while preempted by other
+        processes would stall the loop (priority inversion)."""
+        self._applied_priority = self._priority
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._priority))
+            os.sched_setscheduler(threading.main_thread().native_id, os.SCHED_FIFO,
+                                  os.sched_param(max(self._priority - 1, 1)))
+        except (OSError, AttributeError) as exc:
+            self._priority_logger.warning(
+                f'1 kHz loop thread: cannot use SCHED_FIFO priority {self._priority} ({exc}); '
+                f'running with normal scheduling (grant CAP_SYS_NICE or an rtprio limit)')
+        else:
+            self._priority_logger.info(f'1 kHz loop thread at SCHED_FIFO priority '
+                                       f'{self._priority}')
+
+    def _drain(self) -> None:
+        queue = self._queue
+        while queue:
+            entry, msg = queue.popleft()
+            if not entry.owner._attached:
+                continue
+            if entry.inbox is not None:
+                entry.inbox.append(msg)
+            else:
+                entry.callback(serialize_message(msg) if entry.raw else msg)
+
+    def _run(self) -> None:
+        self._ident = threading.get_ident()
+        _name_os_thread(b'sample_loop')
+        context = self._context
+        held: dict[int, ExitStack] = {}
+        subs: list[_Subscription] = []
+        wait_set = None
+        try:
+            with ExitStack() as stack:
+                stack.enter_context(context.handle)
+                stack.enter_context(self._guard)
+                while context.ok():
+                    with self._lock:
+                        if self._thread is None:
+                            break
+                        if self._changed:
+                            self._changed = False
+                            if self._priority != self._applied_priority:
+                                self._apply_priority()
+                            subs = list(self._subs)
+                            current = {id(e) for e in subs}
+                            for key in [k for k in held if k not in current]:
+                                held.pop(key).close()
+                            for entry in subs:
+                                if id(entry) not in held:
+                                    held[id(entry)] = guard = ExitStack()
+                                    guard.enter_context(entry.handle)
+                            wait_set = _rclpy.WaitSet(len(subs), 1, 0, 0, 0, 0, context.handle)
+                        timers = self._timers
+                        while timers and timers[0].cancelled:
+                            heapq.heappop(timers)
+                        next_deadline = timers[0].deadline if timers else None
+                    if self._queue:
+                        timeout = 0
+                    elif next_deadline is None:
+                        timeout = _IDLE_WAIT_NS
+                    else:
+                        timeout = min(max(next_deadline - time.monotonic_ns(), 0), _IDLE_WAIT_NS)
+                    wait_set.clear_entities()
+                    for entry in subs:
+                        wait_set.add_subscription(entry.handle)
+                    wait_set.add_guard_condition(self._guard)
+                    wait_set.wait(timeout)
+                    ready = wait_set.get_ready_entities('subscription')
+                    if ready:
+                        for entry in subs:
+                            if entry.handle.pointer in ready and entry.owner._attached:
+                                entry.take_all()
+                                self._drain()
+                    now = time.monotonic_ns()
+                    while True:
+                        with self._lock:
+                            if not (timers and timers[0].deadline <= now):
+                                break
+                            timer = heapq.heappop(timers)
+                        if not timer.cancelled:
+                            timer.callback()
+                            self._drain()
+                    self._drain()
+                    with self._lock:
+                        self._iteration += 1
+                        self._lock.notify_all()
+                for guard in held.values():
+                    guard.close()
+        except Exception as exc:  # surfaced by run_nodes: a dead 1 kHz path must stop the process
+            self.error = exc
+            rclpy.logging.get_logger('sample_loop').fatal(f'1 kHz path stopped: {exc!r}')
+            context.try_shutdown()
+        finally:
+            with self._lock:
+                self._thread = None
+                self._lock.notify_all()
+
+
+def _name_os_thread(name: bytes) -> None:
+    """Name the calling thread for ``top -H`` and ``ps -L`` (Linux prctl PR_SET_NAME)."""
+    try:
+        ctypes.CDLL(None).prctl(15, ctypes.c_char_p(name[:15]), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
+class SamplePublisher:
+    """Publisher of a 1 kHz topic: DDS for the rest of the graph and in-process delivery to the
+    subscriptions of the same process (see :class:`_ProcessLoop`). ``publish`` hands the message
+    over: the caller must not modify it afterwards (make a new one per sample)."""
+
+    def __init__(self, publisher, loop: _ProcessLoop | None):
+        self.publisher = publisher
+        self.topic_name = publisher.topic_name
+        self._loop = loop
+
+    def publish(self, msg) -> None:
+        local = self._loop.local_subscriptions(self.topic_name) if self._loop else ()
+        if not local:
+            self.publisher.publish(msg)
+            return
+        if self.publisher.get_subscription_count() > len(local):  # readers outside the process
+            stamp = msg.header.stamp.sec * NS_PER_S + msg.header.stamp.nanosec
+            for entry in local:
+                entry.expect_copy(stamp)
+            self.publisher.publish(msg)
+        self._loop.deliver(local, msg)
+
+
+class SampleLoop:
+    """A node's share of its process's 1 kHz path.
+
+    ``add_subscription`` creates a subscription whose callback runs in the process's loop thread
+    (:class:`_ProcessLoop`) as soon as a message arrives, or, with ``poll_period``, in batches
+    every that many seconds (a consumer that needs throughput, not latency, then costs no
+    wake-up per message); ``create_publisher`` makes a
+    :class:`SamplePublisher`; ``call_at`` runs a callback at a monotonic time (ns) in the same
+    thread. Callbacks must be short and must not block. With the node parameter
+    ``dispatch:=executor`` subscriptions and publishers are the stock ones served by the node's
+    executor (the benchmark's baseline) and ``call_at`` is not available.
     """
 
     def __init__(self, node, name: str = 'sample_loop'):
         self._node = node
+        self.name = name
         self.dedicated = dispatch_mode(node) == 'waitset'
         self._group = _DedicatedGroup() if self.dedicated else None
-        self._subs: list = []
-        self._callbacks: list[Callable] = []
-        self._stop = node.create_guard_condition(lambda: None, callback_group=self._group)
-        self._thread: threading.Thread | None = None
-        self._running = False
-        self._name = name
-        self.error: BaseException | None = None
+        self._loop = _ProcessLoop.of(node.context) if self.dedicated else None
+        if not node.has_parameter(PRIORITY_PARAM.name):
+            declare_parameters(node, [PRIORITY_PARAM])
+        self._priority = node.get_parameter(PRIORITY_PARAM.name).value
+        self._entries: list[_Subscription] = []
+        self._polled: list[_Subscription] = []
+        self._poll_ns: int | None = None
+        self._next_poll = 0
+        self._polling = False
+        self._attached = False
 
-    def add_subscription(self, msg_type, topic: str, callback: Callable, qos=SAMPLE_QOS):
-        if self._thread is not None:
-            raise RuntimeError('add subscriptions before start()')
+    @property
+    def error(self) -> BaseException | None:
+        return self._loop.error if self._loop is not None else None
+
+    def add_subscription(self, msg_type, topic: str, callback: Callable, qos=SAMPLE_QOS,
+                         raw: bool = False, poll_period: float | None = None):
+        """Subscribe ``callback`` (message, or serialized bytes when ``raw``); also after
+        :meth:`start` (e.g. a recorder discovering topics)."""
         sub = self._node.create_subscription(msg_type, topic, callback, qos,
-                                             callback_group=self._group)
-        self._subs.append(sub)
-        self._callbacks.append(callback)
+                                             callback_group=self._group, raw=raw)
+        if not self.dedicated:
+            return sub
+        entry = _Subscription(sub, callback, raw, self, polled=poll_period is not None)
+        if poll_period is None:
+            self._entries.append(entry)
+        else:
+            self._polled.append(entry)
+            self._poll_ns = min(self._poll_ns or 1 << 62, round(poll_period * 1e9))
+        if self._attached:
+            self._loop.attach(self, [] if poll_period else [entry], [entry] if poll_period else [])
+            self._start_polling()
         return sub
 
+    def _start_polling(self) -> None:
+        if self._polled and not self._polling:
+            self._polling = True
+            self._next_poll = time.monotonic_ns()
+            self.call_at(self._next_poll, self._poll)
+
+    def _poll(self) -> None:
+        self.take_now()
+        self._next_poll += self._poll_ns
+        self.call_at(max(self._next_poll, time.monotonic_ns()), self._poll)
+
+    def take_now(self) -> None:
+        """Take what the polled subscriptions hold (loop thread, or any thread after stop)."""
+        for entry in list(self._polled):
+            entry.take_all()
+
+    def create_publisher(self, msg_type, topic: str, qos=SAMPLE_QOS) -> SamplePublisher:
+        return SamplePublisher(self._node.create_publisher(msg_type, topic, qos), self._loop)
+
+    def call_at(self, deadline_ns: int, callback: Callable) -> _Timer:
+        if self._loop is None:
+            raise RuntimeError('call_at needs dispatch waitset')
+        return self._loop.call_at(deadline_ns, callback, self)
+
     def start(self) -> None:
-        if not self.dedicated:
-            return
-        self._running = True
-        self._thread = threading.Thread(target=self._run, name=self._name, daemon=True)
-        self._thread.start()
+        if self.dedicated and not self._attached:
+            self._attached = True
+            self._loop.attach(self, self._entries, self._polled, self._priority)
+            self._start_polling()
 
     def stop(self, timeout: float = 2.0) -> None:
-        self._running = False
-        if self._thread is not None:
-            self._stop.trigger()
-            self._thread.join(timeout)
-            self._thread = None
-
-    def _run(self) -> None:
-        context = self._node.context
-        try:
-            with ExitStack() as stack:
-                handles = [s.handle for s in self._subs]
-                guard = self._stop.handle
-                for handle in (*handles, guard, context.handle):
-                    stack.enter_context(handle)  # keeps the handles alive while the loop runs
-                wait_set = _rclpy.WaitSet(len(handles), 1, 0, 0, 0, 0, context.handle)
-                entries = list(zip(self._subs, handles, self._callbacks, strict=True))
-                while self._running and context.ok():
-                    wait_set.clear_entities()
-                    for handle in handles:
-                        wait_set.add_subscription(handle)
-                    wait_set.add_guard_condition(guard)
-                    wait_set.wait(200_000_000)
-                    ready = wait_set.get_ready_entities('subscription')
-                    if not ready:
-                        continue
-                    for sub, handle, callback in entries:
-                        if handle.pointer not in ready:
-                            continue
-                        while True:  # drain: several samples may have queued
-                            taken = handle.take_message(sub.msg_type, False)
-                            if taken is None:
-                                break
-                            callback(taken[0])
-        except Exception as exc:  # surfaced by run_node: a dead 1 kHz path must stop the node
-            self.error = exc
-            self._node.get_logger().fatal(f'{self._name} stopped: {exc!r}')
-            context.try_shutdown()
+        if self._attached:
+            self._attached = False
+            self._polling = False
+            self._loop.detach(self, timeout)
 
 
 def run_node(factory: Callable[[], Any], args=None) -> int:
@@ -290,10 +646,12 @@ def run_nodes(factories: Sequence[Callable[[], Any]], args=None) -> int:
 
     SIGINT and SIGTERM end the spin; each node's ``shutdown()`` (if any: stop its own threads)
     and then its ``sample_loop`` (if any) stop while the context is still valid, then the nodes
-    and the context go down, so no thread ever publishes into a dead context. A :class:`ConfigurationError` in a factory is logged as one
-    line naming the problem and gives exit code 2; a dead 1 kHz thread gives exit code 1.
+    and the context go down, so no thread ever publishes into a dead context. A
+    :class:`ConfigurationError` in a factory is logged as one line naming the problem and gives
+    exit code 2; a dead 1 kHz thread gives exit code 1.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
     stop = threading.Event()
 
     def on_signal(signum, frame):

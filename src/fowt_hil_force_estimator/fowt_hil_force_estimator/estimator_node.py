@@ -25,7 +25,6 @@ from std_srvs.srv import Trigger
 
 from fowt_hil_dynamics import names
 from fowt_hil_dynamics.rosutil import (
-    SAMPLE_QOS,
     ConfigurationError,
     DiagnosticsReporter,
     NodeParam,
@@ -62,8 +61,8 @@ PARAMS = [
 
 
 class ForceEstimatorNode(Node):
-    def __init__(self):
-        super().__init__('force_estimator')
+    def __init__(self, **kwargs):
+        super().__init__('force_estimator', **kwargs)
         p = declare_parameters(self, PARAMS)
         self.prefix = turbine_prefix(self)
         if not p['identification_file']:
@@ -102,12 +101,11 @@ class ForceEstimatorNode(Node):
         self.rejected = 0
         self.errors = 0
 
-        self._out = WrenchStamped()
-        self._out.header.frame_id = names.platform_frame(self.prefix)
-        self._pub = self.create_publisher(WrenchStamped, names.AERO_WRENCH, SAMPLE_QOS)
+        self._out_frame = names.platform_frame(self.prefix)
+        self.sample_loop = SampleLoop(self)
+        self._pub = self.sample_loop.create_publisher(WrenchStamped, names.AERO_WRENCH)
         self.create_service(Trigger, '~/tare', self._on_tare)
         self.diagnostics = DiagnosticsReporter(self, 'force_estimator', self._diagnose)
-        self.sample_loop = SampleLoop(self)
         self.sample_loop.add_subscription(WrenchStamped, names.LOAD_CELL_WRENCH, self._on_wrench)
         self.sample_loop.add_subscription(JointState, names.ROBOT_JOINT_STATES, self._on_joints)
         self.sample_loop.start()
@@ -177,8 +175,9 @@ class ForceEstimatorNode(Node):
                 self.errors += 1
                 return
         self.processed += 1
-        out = self._out
+        out = WrenchStamped()  # a new message per sample: publish() hands it over
         set_stamp(out.header.stamp, stamp)
+        out.header.frame_id = self._out_frame
         out.wrench.force.x, out.wrench.torque.y = fx, my
         self._pub.publish(out)
 

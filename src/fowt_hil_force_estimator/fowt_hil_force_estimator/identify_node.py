@@ -74,7 +74,7 @@ class CampaignDriver:
         from geometry_msgs.msg import WrenchStamped
         from sensor_msgs.msg import JointState
 
-        from fowt_hil_dynamics.rosutil import SAMPLE_QOS, SampleLoop, set_stamp, stamp_to_ns
+        from fowt_hil_dynamics.rosutil import SampleLoop, set_stamp, stamp_to_ns
         self._stamp_to_ns, self._set_stamp = stamp_to_ns, set_stamp
         self.node = rclpy.create_node('identify', namespace=f'/{prefix}')
         self.position, self.velocity = position.tolist(), velocity.tolist()
@@ -84,10 +84,9 @@ class CampaignDriver:
         self.joints = list(names.joint_names(prefix))
         self.enc_stamp, self.enc = [], []
         self.wr_stamp, self.wr = [], []
-        self._cmd = JointState()
-        self._cmd.name = self.joints
-        self._pub = self.node.create_publisher(JointState, names.ROBOT_COMMAND, SAMPLE_QOS)
+        self._msg_type = JointState
         self.loop = SampleLoop(self.node, 'identify_loop')
+        self._pub = self.loop.create_publisher(JointState, names.ROBOT_COMMAND)
         self.loop.add_subscription(JointState, names.ROBOT_JOINT_STATES, self._on_joints)
         self.loop.add_subscription(WrenchStamped, names.LOAD_CELL_WRENCH, self._on_wrench)
         self.loop.start()
@@ -99,7 +98,7 @@ class CampaignDriver:
         self.enc_stamp.append(stamp)
         self.enc.append((msg.position[0], msg.position[1]))
         k = self.index
-        cmd = self._cmd
+        cmd = self._msg_type(name=self.joints)  # a new message per sample: publish() hands it over
         self._set_stamp(cmd.header.stamp, stamp)
         cmd.position, cmd.velocity = self.position[k], self.velocity[k]
         self._pub.publish(cmd)

@@ -44,8 +44,8 @@ PARAMS = [
 
 
 class NetFtDriverNode(Node):
-    def __init__(self):
-        super().__init__('netft_driver')
+    def __init__(self, **kwargs):
+        super().__init__('netft_driver', **kwargs)
         p = declare_parameters(self, PARAMS)
         self.prefix = turbine_prefix(self)
         self.client = RdtClient(p['host'], p['port'], p['counts_per_force'],

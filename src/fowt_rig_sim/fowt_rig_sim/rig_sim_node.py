@@ -11,6 +11,10 @@ latency it measures: receipt time of the command stamped k minus the time sample
 - ``lockstep``: sample k+1 is produced only after the command answering k (or a timeout, counted),
   so graph tests are deterministic and independent of machine load.
 
+The clock is a one-shot timer of the process's 1 kHz loop (:class:`~fowt_hil_dynamics.rosutil.
+SampleLoop`), so in a container with the turbine's other nodes each sample runs down the whole
+chain and back to the rig in one thread.
+
 With ``netft_emulator`` the load cell is served over ATI's RDT protocol on loopback instead of
 being published, so the graph runs through the same ``netft_driver`` a real rig uses. Core:
 :class:`fowt_rig_sim.rig.RigCore`.
@@ -31,7 +35,6 @@ from sensor_msgs.msg import JointState
 
 from fowt_hil_dynamics import names
 from fowt_hil_dynamics.rosutil import (
-    SAMPLE_QOS,
     STATUS_QOS,
     ConfigurationError,
     DiagnosticsReporter,
@@ -64,6 +67,9 @@ NODE_PARAMS = [
     NodeParam('max_inflow_speed', 20.0, 'm/s, inflow speeds beyond this are rejected', min=0.0),
     NodeParam('netft_emulator', False, 'serve the load cell over RDT/UDP instead of publishing '
               'load_cell/wrench (the netft_driver node publishes it then)'),
+    NodeParam('timing_log', '', 'path of an .npz file written at shutdown with the timing of '
+              'every sample (due, published, answered; monotonic ns) for the benchmark; empty: '
+              'off'),
 ]
 RUNTIME_PARAMS = ('rotor.speed_full_scale_rpm',)
 """Rig parameters that may change while the rig runs (the rest is fixed at start-up)."""
@@ -72,8 +78,8 @@ _COMMAND_HISTORY = 2000
 
 
 class RigSimNode(Node):
-    def __init__(self):
-        super().__init__('rig_sim')
+    def __init__(self, **kwargs):
+        super().__init__('rig_sim', **kwargs)
         p = declare_parameters(self, NODE_PARAMS)
         rig_values = declare_parameters(self, node_params(
             config.PARAMETERS, config.load_parameter_file(), runtime=RUNTIME_PARAMS))
@@ -102,24 +108,23 @@ class RigSimNode(Node):
         self.inflow_stale = 0
         self._saturated_axes = 0
         self._latencies: list[float] = []
+        self.timing = TimingLog() if p['timing_log'] else None
 
-        # Latest command and inflow, handed from the sample loop to the rig thread.
-        self._cond = threading.Condition()
+        # Latest command and inflow; the core is shared with the runtime parameter callback.
+        self._lock = threading.Lock()
         self._command = ((0.0, 0.0), None)
         self._command_stamp = -1
         # Ring of the last samples' stamps and due times (monotonic ns), to match commands to
-        # samples without locks: one writer (rig thread), slot reads/writes are atomic.
+        # samples.
         self._due_stamp = [-1] * _COMMAND_HISTORY
         self._due_time = [0] * _COMMAND_HISTORY
         self._inflow_speed = 0.0
         self._inflow_at: int | None = None
 
-        self._wrench = WrenchStamped()
-        self._wrench.header.frame_id = names.load_cell_frame(self.prefix)
-        self._joint = JointState()
-        self._joint.name = self._joints
+        self._frame = names.load_cell_frame(self.prefix)
         self._rotor = RotorState()
         self._rotor.header.frame_id = names.hub_frame(self.prefix)
+        self.sample_loop = SampleLoop(self)
         self._emulator = None
         if p['netft_emulator']:
             from .rdt import RdtEmulator
@@ -133,9 +138,9 @@ class RigSimNode(Node):
                                    f'{self._emulator.port}')
             self._wrench_pub = None
         else:
-            self._wrench_pub = self.create_publisher(WrenchStamped, names.LOAD_CELL_WRENCH,
-                                                     SAMPLE_QOS)
-        self._joint_pub = self.create_publisher(JointState, names.ROBOT_JOINT_STATES, SAMPLE_QOS)
+            self._wrench_pub = self.sample_loop.create_publisher(WrenchStamped,
+                                                                 names.LOAD_CELL_WRENCH)
+        self._joint_pub = self.sample_loop.create_publisher(JointState, names.ROBOT_JOINT_STATES)
         self._rotor_pub = self.create_publisher(RotorState, names.ROTOR_STATE, STATUS_QOS)
         self._status_pub = self.create_publisher(RigStatus, names.RIG_STATUS, STATUS_QOS)
         self.create_timer(1.0 / p['status_rate'], self._publish_status)
@@ -144,23 +149,20 @@ class RigSimNode(Node):
 
         self.t0_ns = (time.time_ns() // self.dt_ns) * self.dt_ns
         self._stamp_ns = self.t0_ns
-        self.sample_loop = SampleLoop(self)
         self.sample_loop.add_subscription(JointState, names.ROBOT_COMMAND, self._on_command)
         self.sample_loop.add_subscription(Inflow, names.INFLOW, self._on_inflow)
-        self.sample_loop.start()
 
-        self._running = True
         self._k = 0
+        self._timeout = None  # lockstep: the pending timeout of the current sample
         self._wall_start = time.monotonic_ns()
-        self._publish_sample(self.core.sample, self.t0_ns)
-        self._thread = None
         if self.sample_loop.dedicated:
-            self._thread = threading.Thread(target=self._run, name='rig_clock', daemon=True)
-            self._thread.start()
+            self.sample_loop.start()
+            self.sample_loop.call_at(self._wall_start, self._first_sample)
         elif self.lockstep:
             raise ConfigurationError('mode lockstep needs dispatch waitset (an executor timer '
                                      'cannot wait for the answer it has to dispatch)')
         else:
+            self._publish_sample(self.core.sample, self.t0_ns)
             self.create_timer(self.core.dt, self._on_timer)
         self.get_logger().info(f'{p["mode"]} at {1e9 / self.dt_ns:.0f} Hz, first stamp '
                                f'{self.t0_ns} ns')
@@ -169,14 +171,14 @@ class RigSimNode(Node):
         for param in params:
             if param.name == 'rotor.speed_full_scale_rpm':
                 try:
-                    with self._cond:
+                    with self._lock:
                         self.core.aero.set_rotor_speed(float(param.value))
                 except (TypeError, ValueError) as exc:
                     return SetParametersResult(successful=False, reason=str(exc))
                 self.get_logger().info(f'rotor speed {param.value} rpm (full scale)')
         return SetParametersResult(successful=True)
 
-    # --- inputs (sample loop thread) -----------------------------------------------------------
+    # --- inputs (sample loop) --------------------------------------------------------------------
     def _on_command(self, msg: JointState) -> None:
         received = time.monotonic_ns()
         self.commands_received += 1
@@ -192,16 +194,20 @@ class RigSimNode(Node):
             return
         self._due_stamp[slot] = -1
         due = self._due_time[slot]
+        if self.timing is not None:
+            self.timing.answered((stamp - self.t0_ns) // self.dt_ns, received)
         latency = (received - due) * 1e-9
         self._latencies.append(latency)
         if latency > self._p['deadline_miss_threshold']:
             self.deadline_misses += 1
-        with self._cond:
-            if stamp > self._command_stamp:
-                # no velocity: no feed-forward (the robot takes straight segments)
-                self._command = ((pos[0], pos[1]), (vel[0], vel[1]) if len(vel) else None)
-                self._command_stamp = stamp
-                self._cond.notify()
+        if stamp > self._command_stamp:
+            # no velocity: no feed-forward (the robot takes straight segments)
+            self._command = ((pos[0], pos[1]), (vel[0], vel[1]) if len(vel) else None)
+            self._command_stamp = stamp
+        if self._timeout is not None and stamp >= self._stamp_ns:  # lockstep: answered
+            self._timeout.cancel()
+            self._timeout = None
+            self._produce(self._k + 1)
 
     def _on_inflow(self, msg: Inflow) -> None:
         u = msg.rotor_effective_speed
@@ -211,54 +217,50 @@ class RigSimNode(Node):
         self._inflow_speed = u
         self._inflow_at = self.samples  # counted in rig samples: valid in lockstep and real time
 
-    # --- the clock (rig thread) ----------------------------------------------------------------
-    def _run(self) -> None:
-        """The clock thread: sample k on its absolute deadline, or after the answer to k-1."""
-        try:
-            while self._running:
-                k = self._k + 1
-                if self.lockstep:
-                    self._await_answer(self.t0_ns + (k - 1) * self.dt_ns)
-                else:
-                    self._sleep_until(self._wall_start + k * self.dt_ns)
-                self._produce(k)
-        except Exception as exc:  # a dead clock must stop the node, visibly
-            self.get_logger().fatal(f'rig clock stopped: {exc!r}')
-            self.context.try_shutdown()
+    # --- the clock (sample loop, or an executor timer with dispatch:=executor) -----------------
+    def _first_sample(self) -> None:
+        self._publish_sample(self.core.sample, self.t0_ns)
+        self._schedule()
+
+    def _schedule(self) -> None:
+        """Arm the clock for the next sample: its deadline (real time), or a timeout while
+        waiting for the answer to the current one (lockstep)."""
+        if self.lockstep:
+            self.lockstep_waits += 1
+            self._timeout = self.sample_loop.call_at(
+                time.monotonic_ns() + round(self._p['lockstep_timeout'] * 1e9),
+                self._on_lockstep_timeout)
+        else:
+            self.sample_loop.call_at(self._wall_start + (self._k + 1) * self.dt_ns, self._tick)
+
+    def _tick(self) -> None:
+        self._produce(self._k + 1)
+
+    def _on_lockstep_timeout(self) -> None:
+        self._timeout = None
+        self.lockstep_timeouts += 1
+        self._produce(self._k + 1)
 
     def _on_timer(self) -> None:
         """The clock as a stock executor timer (``dispatch:=executor``): every sample now due."""
         now = time.monotonic_ns()
         while self._wall_start + (self._k + 1) * self.dt_ns <= now:
-            self._produce(self._k + 1)
+            self._produce(self._k + 1, schedule=False)
 
-    def _produce(self, k: int) -> None:
+    def _produce(self, k: int, schedule: bool = True) -> None:
         stamp = self.t0_ns + k * self.dt_ns
-        with self._cond:
-            answered = self._command_stamp == stamp - self.dt_ns
-            pos, vel = self._command
-        if not answered:
+        if self._command_stamp != stamp - self.dt_ns:
             self.samples_unanswered += 1
-        sample = self.core.step(pos, vel, self._current_inflow())
-        self._publish_sample(sample, stamp)
+        pos, vel = self._command
+        with self._lock:
+            sample = self.core.step(pos, vel, self._current_inflow())
         self._k = k
+        self._publish_sample(sample, stamp)
         if not self.lockstep and time.monotonic_ns() - (
                 self._wall_start + k * self.dt_ns) > self.dt_ns:
             self.late_samples += 1
-
-    def _sleep_until(self, deadline_ns: int) -> None:
-        remaining = deadline_ns - time.monotonic_ns()
-        if remaining > 0:
-            time.sleep(remaining * 1e-9)
-
-    def _await_answer(self, stamp: int) -> None:
-        with self._cond:
-            if self._command_stamp >= stamp:
-                return
-            self.lockstep_waits += 1
-            if not self._cond.wait_for(lambda: self._command_stamp >= stamp or not self._running,
-                                       timeout=self._p['lockstep_timeout']):
-                self.lockstep_timeouts += 1
+        if schedule:
+            self._schedule()
 
     def _current_inflow(self) -> float:
         if self._inflow_at is not None and (
@@ -272,24 +274,28 @@ class RigSimNode(Node):
             self._wall_start + (stamp - self.t0_ns))
         self._due_stamp[slot] = stamp
         self._stamp_ns = stamp
+        if self.timing is not None:
+            self.timing.produced((stamp - self.t0_ns) // self.dt_ns, self._due_time[slot],
+                                 time.monotonic_ns())
         self.samples += 1
         w = sample.wrench
         if sample.saturated.any():
             self.saturated_samples += 1
             self._saturated_axes |= sum(1 << i for i, sat in enumerate(sample.saturated) if sat)
         if self._wrench_pub is not None:
-            msg = self._wrench
+            msg = WrenchStamped()  # a new message per sample: publish() hands it over
             set_stamp(msg.header.stamp, stamp)
+            msg.header.frame_id = self._frame
             f, t = msg.wrench.force, msg.wrench.torque
-            f.x, f.y, f.z, t.x, t.y, t.z = (float(w[0]), float(w[1]), float(w[2]), float(w[3]),
-                                            float(w[4]), float(w[5]))
+            f.x, f.y, f.z, t.x, t.y, t.z = w.tolist()
             self._wrench_pub.publish(msg)
         else:
             self._emulator.push(w)
-        joint = self._joint
+        joint = JointState()
         set_stamp(joint.header.stamp, stamp)
-        joint.position = [float(sample.q_a[0]), float(sample.q_a[1])]
-        joint.velocity = [float(sample.qd_a[0]), float(sample.qd_a[1])]
+        joint.name = self._joints
+        joint.position = sample.q_a.tolist()
+        joint.velocity = sample.qd_a.tolist()
         self._joint_pub.publish(joint)
         if self.samples % self._p['rotor_state_decimation'] == 1 or (
                 self._p['rotor_state_decimation'] == 1):
@@ -357,14 +363,46 @@ class RigSimNode(Node):
             'inflow_rejected': self.inflow_rejected, 'inflow_stale': self.inflow_stale}
 
     def shutdown(self) -> None:
-        self._running = False
-        with self._cond:
-            self._cond.notify_all()
-        if self._thread is not None:
-            self._thread.join(2.0)
         self.sample_loop.stop()
         if self._emulator is not None:
             self._emulator.stop()
+        if self.timing is not None:
+            self.timing.save(self._p['timing_log'], self.t0_ns, self.dt_ns)
+            self.get_logger().info(f'timing of {self.samples} samples in {self._p["timing_log"]}')
+
+
+class TimingLog:
+    """Per-sample timing of the rig (monotonic ns) in growing blocks: when sample k was due,
+    when it was published and when the command answering it arrived (-1: never). Written by
+    the rig thread (due, published) and the sample loop (answered), one column each."""
+
+    BLOCK = 1 << 16
+
+    def __init__(self):
+        self._blocks: list[np.ndarray] = []
+        self.count = 0
+
+    def _row(self, k: int) -> np.ndarray:
+        block = k // self.BLOCK
+        while len(self._blocks) <= block:
+            self._blocks.append(np.full((self.BLOCK, 3), -1, dtype=np.int64))
+        return self._blocks[block][k % self.BLOCK]
+
+    def produced(self, k: int, due_ns: int, published_ns: int) -> None:
+        row = self._row(k)
+        row[0] = due_ns
+        row[1] = published_ns
+        self.count = max(self.count, k + 1)
+
+    def answered(self, k: int, received_ns: int) -> None:
+        if 0 <= k < self.count:
+            self._row(k)[2] = received_ns
+
+    def save(self, path: str, t0_ns: int, dt_ns: int) -> None:
+        rows = (np.concatenate(self._blocks)[:self.count] if self._blocks
+                else np.empty((0, 3), dtype=np.int64))
+        np.savez(path, t0_ns=t0_ns, dt_ns=dt_ns, due_ns=rows[:, 0], published_ns=rows[:, 1],
+                 answered_ns=rows[:, 2])
 
 
 def main(args=None) -> int:

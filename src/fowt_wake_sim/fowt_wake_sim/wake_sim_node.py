@@ -5,7 +5,9 @@ measured surge/pitch (``/wtN/robot/joint_states``), never the controller's estim
 WT1's rig: each time WT1's encoder stamps pass the next ``time_step`` grid point it advances the
 flow to that stamp and publishes ``/wt1/inflow`` (free stream), ``/wt2/inflow`` (the wake of WT1
 over WT2's disk at WT2's actual position) and ``/tunnel/probes`` (virtual hot-wires), all stamped
-with that rig stamp. Core: :class:`fowt_wake_sim.simulator.WakeSim`.
+with that rig stamp. The 1 kHz encoder streams are taken in batches every half time step (the
+flow needs them by stamp, not at once), which spares the process a wake-up per message.
+Core: :class:`fowt_wake_sim.simulator.WakeSim`.
 """
 from __future__ import annotations
 
@@ -35,8 +37,8 @@ from .simulator import WakeSim
 
 
 class WakeSimNode(Node):
-    def __init__(self):
-        super().__init__('wake_sim')
+    def __init__(self, **kwargs):
+        super().__init__('wake_sim', **kwargs)
         values = declare_parameters(self, node_params(PARAMETERS, load_params()))
         try:
             self.core = WakeSim(load_params(overrides=values))
@@ -71,7 +73,7 @@ class WakeSimNode(Node):
         for prefix in ('wt1', 'wt2'):
             self.sample_loop.add_subscription(
                 JointState, f'/{prefix}/{names.ROBOT_JOINT_STATES}',
-                lambda msg, p=prefix: self._on_joints(p, msg))
+                lambda msg, p=prefix: self._on_joints(p, msg), poll_period=self.core.dt / 2)
         self.sample_loop.start()
         self.get_logger().info(f'free stream {self.core.u_inf:.3f} m/s, {len(self._probes.probes)} '
                                f'hot-wires, update every {self.core.dt * 1e3:.0f} ms of rig time')

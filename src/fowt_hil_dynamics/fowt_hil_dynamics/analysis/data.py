@@ -130,40 +130,54 @@ def parse_marker(text: str) -> Marker:
     return marker
 
 
-def load_run(bag: str | Path, log: Callable[[str], None] = lambda _: None) -> Run:
-    """Read the streams of :class:`Run` from the rosbag2 directory ``bag``."""
+def bag_set(bag: str | Path) -> list[Path]:
+    """The rosbag2 directories of a run: ``bag`` itself, or every finished bag directly under it
+    (the ``per_turbine`` layout writes one per turbine process beside the global one)."""
     bag = Path(bag)
-    if not (bag / 'metadata.yaml').is_file():
-        raise ValueError(f'{bag} is not a finished rosbag2 directory (no metadata.yaml); if the '
-                         f'recorder was killed, run `fowt-bag-recover {bag}` first')
+    if (bag / 'metadata.yaml').is_file():
+        return [bag]
+    found = sorted(p for p in bag.iterdir() if (p / 'metadata.yaml').is_file()) \
+        if bag.is_dir() else []
+    if not found:
+        raise ValueError(f'{bag} is not a finished rosbag2 directory (no metadata.yaml) nor a '
+                         f'directory of them; if the recorder was killed, run '
+                         f'`fowt-bag-recover {bag}` first')
+    return found
+
+
+def load_run(bag: str | Path, log: Callable[[str], None] = lambda _: None) -> Run:
+    """Read the streams of :class:`Run` from the rosbag2 directory ``bag`` (or the bags under
+    it, see :func:`bag_set`)."""
     store = bagio.project_typestore()
     rows: dict[tuple[str, str], list] = {}
     markers: list[Marker] = []
     probe_rows: list[tuple[int, np.ndarray]] = []
     probe_layout: tuple | None = None
     skipped = 0
-    with Reader(bag) as reader:
-        wanted = [c for c in reader.connections if c.topic in (PHASE_TOPIC, names.PROBES)
-                  or (_TURBINE_TOPIC.fullmatch(c.topic)
-                      and _TURBINE_TOPIC.fullmatch(c.topic).group(2) in _EXTRACT)]
-        total = sum(c.msgcount for c in wanted)
-        log(f'reading {total} messages of {len({c.topic for c in wanted})} topics from {bag}')
-        for connection, _, raw in reader.messages(connections=wanted):
-            msg = store.deserialize_cdr(raw, connection.msgtype)
-            if connection.topic == PHASE_TOPIC:
-                markers.append(parse_marker(msg.data))
-            elif connection.topic == names.PROBES:
-                layout = tuple((p.name, p.position.x, p.position.y, p.position.z)
-                               for p in msg.probes)
-                probe_layout = probe_layout or layout
-                if layout != probe_layout:
-                    skipped += 1
-                    continue
-                probe_rows.append((_stamp(msg), np.array([p.velocity.x for p in msg.probes])))
-            else:
-                prefix, topic = _TURBINE_TOPIC.fullmatch(connection.topic).groups()
-                rows.setdefault((prefix, topic), []).append(
-                    (_stamp(msg), *_EXTRACT[topic][1](msg)))
+    for path in bag_set(bag):
+        with Reader(path) as reader:
+            wanted = [c for c in reader.connections if c.topic in (PHASE_TOPIC, names.PROBES)
+                      or (_TURBINE_TOPIC.fullmatch(c.topic)
+                          and _TURBINE_TOPIC.fullmatch(c.topic).group(2) in _EXTRACT)]
+            total = sum(c.msgcount for c in wanted)
+            log(f'reading {total} messages of {len({c.topic for c in wanted})} topics from {path}')
+            for connection, _, raw in reader.messages(connections=wanted):
+                msg = store.deserialize_cdr(raw, connection.msgtype)
+                if connection.topic == PHASE_TOPIC:
+                    markers.append(parse_marker(msg.data))
+                elif connection.topic == names.PROBES:
+                    layout = tuple((p.name, p.position.x, p.position.y, p.position.z)
+                                   for p in msg.probes)
+                    probe_layout = probe_layout or layout
+                    if layout != probe_layout:
+                        skipped += 1
+                        continue
+                    probe_rows.append((_stamp(msg),
+                                       np.array([p.velocity.x for p in msg.probes])))
+                else:
+                    prefix, topic = _TURBINE_TOPIC.fullmatch(connection.topic).groups()
+                    rows.setdefault((prefix, topic), []).append(
+                        (_stamp(msg), *_EXTRACT[topic][1](msg)))
     if skipped:
         log(f'skipped {skipped} probe arrays whose probe set differs from the first one')
     streams = {topic: {prefix: _series(r, _EXTRACT[topic][0])

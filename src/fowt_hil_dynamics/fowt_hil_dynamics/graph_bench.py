@@ -1,0 +1,365 @@
+"""Real-time benchmark of the whole farm: ``scripts/bench.sh [--duration S] [--out FILE]``.
+
+In one invocation it measures, on this machine:
+
+- ``graph``: both turbines, the wake and the recorder in real time (the steady-wind scenario,
+  closed loop), with the graph's own 1 kHz path (dedicated wait-set threads);
+- ``baseline``: the same processes, topics and QoS with only the waiting and dispatch replaced by
+  stock ``SingleThreadedExecutor`` subscriptions and timers (node parameter ``dispatch:=executor``);
+- ``floor``: a raw two-process DDS ping-pong at 1 kHz (serialized WrenchStamped, the graph's QoS);
+- ``offline``: the reference simulation without ROS (:mod:`fowt_hil_dynamics.bench`).
+
+Loop numbers come from the rigs' own timing logs (``rig_sim`` parameter ``timing_log``) over the
+recorded window: latency = receipt of the command stamped k minus the time sample k was due
+(ARCHITECTURE.md); a deadline miss is a command later than 2 ms, or none at all; the clock slip is
+the relative difference between samples produced per wall second and 1000. Loss per 1 kHz topic
+counts the distinct sample stamps the recorder's bag holds in the window (the command topic also
+through the rig). CPU and RSS cover every process of the farm, sampled at the window's ends.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import struct
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import farm, names, process
+
+LOOP_TOPICS = (names.LOAD_CELL_WRENCH, names.ROBOT_JOINT_STATES, names.AERO_WRENCH,
+               names.PLATFORM_JOINT_STATES, names.ROBOT_COMMAND)
+"""The 1 kHz topics of each turbine."""
+DEADLINE_S = 0.002
+TARGETS = {'loss_fraction': 0.001, 'latency_p50_ms': 1.0, 'latency_p99_ms': 3.0,
+           'deadline_miss_fraction': 0.01, 'clock_slip': 0.001}
+"""Issue 9's targets per turbine; total CPU <= 150 %, p99 >= 5x below the baseline's."""
+CPU_TARGET_PERCENT = 150.0
+FLOOR_TOPICS = ('/bench/ping', '/bench/pong')
+
+
+# --- the graph runs ---------------------------------------------------------------------------
+class _ResourceProbe:
+    """CPU time and RSS of the farm's processes (and their children) at two instants."""
+
+    def __init__(self, run: farm.FarmRun):
+        self._run = run
+        self.samples: dict[str, tuple[float, dict[int, tuple[str, float, float]]]] = {}
+
+    def snapshot(self, label: str) -> None:
+        import psutil
+        procs = {}
+        roots = [(p.name, p.pid) for p in self._run.procs if p.alive()]
+        roots.append(('bench_runner', os.getpid()))
+        for name, pid in roots:
+            try:
+                root = psutil.Process(pid)
+                family = [root, *root.children(recursive=True)]
+            except psutil.NoSuchProcess:
+                continue
+            for proc in family:
+                if proc.pid in procs:
+                    continue  # the runner's children are counted under their own names
+                try:
+                    t = proc.cpu_times()
+                    procs[proc.pid] = (name, t.user + t.system, proc.memory_info().rss / 2**20)
+                except psutil.NoSuchProcess:
+                    pass
+        self.samples[label] = (time.monotonic(), procs)
+
+    def usage(self) -> dict:
+        (t0, a), (t1, b) = self.samples['start'], self.samples['end']
+        wall = t1 - t0
+        per_process: dict[str, dict[str, float]] = {}
+        for pid, (name, cpu, rss) in b.items():
+            entry = per_process.setdefault(name, {'cpu_percent': 0.0, 'rss_mb': 0.0})
+            entry['cpu_percent'] += 100.0 * (cpu - a.get(pid, (name, cpu, rss))[1]) / wall
+            entry['rss_mb'] += rss
+        return {'cpu_total_percent': sum(e['cpu_percent'] for e in per_process.values()),
+                'rss_mb': sum(e['rss_mb'] for e in per_process.values()),
+                'processes': {k: {m: round(v, 1) for m, v in e.items()}
+                              for k, e in sorted(per_process.items())}}
+
+
+class _BenchRun(farm.FarmRun):
+    """A farm run that samples the processes' resources at the recording window's ends."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.probe = _ResourceProbe(self)
+
+    def mark(self, phase: str, event: str, turbine: str | None, stamp_ns: int) -> None:
+        if event == 'end' and turbine == self.prefixes[0]:
+            self.probe.snapshot('end')
+        super().mark(phase, event, turbine, stamp_ns)
+        if event == 'start' and turbine == self.prefixes[0]:
+            self.probe.snapshot('start')
+
+
+def bench_scenario(dispatch: str, duration: float, workdir: Path) -> dict:
+    """The steady-wind scenario in real time, recorded for ``duration`` model seconds, every
+    node with ``dispatch``, the rigs writing their timing logs into ``workdir``."""
+    scenario = farm.load_scenario('steady_wind')
+    scenario['clock'] = 'realtime'
+    scenario['description'] = f'benchmark ({dispatch} dispatch): ' + scenario['description']
+    (phase,) = scenario['phases']
+    phase.update(settle=1.0, warmup=2.0, record=float(duration))
+    for node in farm.TURBINE_NODES:
+        scenario['nodes'].setdefault(node, {})['dispatch'] = dispatch
+    for node in ('wake_sim', 'recorder'):
+        scenario['global_nodes'].setdefault(node, {})['dispatch'] = dispatch
+    for index in scenario['turbines']:
+        prefix = names.turbine_prefix(index)
+        rig = scenario['turbine_nodes'].setdefault(prefix, {}).setdefault('rig_sim', {})
+        rig['timing_log'] = str(workdir / f'timing_{prefix}.npz')
+    return scenario
+
+
+def _bag_stamps(bag: Path, topics: list[str]) -> dict[str, np.ndarray]:
+    """Header stamps (ns) per topic of a bag's MCAP file, read from the CDR bytes (the header
+    stamp follows the 4-byte encapsulation: int32 sec, uint32 nanosec)."""
+    from mcap.reader import make_reader
+    stamps: dict[str, list[int]] = {t: [] for t in topics}
+    unpack = struct.Struct('<iI').unpack_from
+    from .analysis.data import bag_set
+    for path in (p for b in bag_set(bag) for p in b.glob('*.mcap')):
+        with path.open('rb') as handle:
+            for _, channel, message in make_reader(handle).iter_messages(topics=topics):
+                sec, nanosec = unpack(message.data, 4)
+                stamps[channel.topic].append(sec * 1_000_000_000 + nanosec)
+    return {t: np.asarray(v, dtype=np.int64) for t, v in stamps.items()}
+
+
+def loop_metrics(timing: dict, k0: int, k1: int) -> dict:
+    """Per-turbine loop numbers over samples ``k0 <= k < k1`` of a rig timing log."""
+    due = timing['due_ns'][k0:k1]
+    published = timing['published_ns'][k0:k1]
+    answered = timing['answered_ns'][k0:k1]
+    n = len(due)
+    if n < 2 or (published < 0).any():
+        raise RuntimeError(f'timing log covers {n} samples of the window {k0}..{k1}')
+    ok = answered >= 0
+    latency = (answered[ok] - due[ok]) * 1e-9
+    span = (published[-1] - published[0]) * 1e-9
+    rate = (n - 1) / span
+    nominal = 1e9 / float(timing['dt_ns'])
+    p50, p99, p999 = (np.percentile(latency, [50.0, 99.0, 99.9]) * 1e3 if latency.size
+                      else (np.nan,) * 3)
+    return {'samples': n, 'rate_hz': rate, 'clock_slip': rate / nominal - 1.0,
+            'commands_missing': int(n - ok.sum()),
+            'latency_p50_ms': float(p50), 'latency_p99_ms': float(p99),
+            'latency_p999_ms': float(p999),
+            'latency_max_ms': float(latency.max() * 1e3) if latency.size else np.nan,
+            'deadline_miss_fraction': float(((latency > DEADLINE_S).sum() + n - ok.sum()) / n),
+            'late_publish_fraction': float(((published - due) > timing['dt_ns']).mean())}
+
+
+def run_graph(dispatch: str, layout: str, duration: float, workdir: Path,
+              cache_dir: str | None, log=print) -> dict:
+    """One real-time farm run; the metrics of both turbines, CPU and RSS."""
+    workdir.mkdir(parents=True, exist_ok=True)
+    scenario = bench_scenario(dispatch, duration, workdir)
+    run = _BenchRun(scenario, workdir / 'run', layout, cache_dir, record=True, analyse=False,
+                    log=log)
+    code = 1
+    try:
+        code = run.run()
+    finally:
+        code = run.finish(code)
+    if code != 0:
+        raise RuntimeError(f'{dispatch} run failed (exit {code}); logs in {workdir / "run"}')
+    result: dict = run.probe.usage()
+    windows = {}
+    for event in run.events:
+        windows.setdefault(event['turbine'], {})[event['event']] = event['stamp_ns']
+    topics = [f'/{p}/{t}' for p in run.prefixes for t in LOOP_TOPICS]
+    stamps = _bag_stamps(workdir / 'run' / 'bag', topics)
+    for prefix in run.prefixes:
+        with np.load(workdir / f'timing_{prefix}.npz') as data:
+            timing = {k: data[k] for k in data.files}
+        t0, dt = int(timing['t0_ns']), int(timing['dt_ns'])
+        start, end = windows[prefix]['start'], windows[prefix]['end']
+        k0, k1 = (start - t0) // dt, (end - t0) // dt
+        metrics = loop_metrics(timing, k0, k1)
+        losses = {}
+        for topic in LOOP_TOPICS:
+            got = stamps[f'/{prefix}/{topic}']
+            got = np.unique(got[(got >= start) & (got < end)])
+            losses[topic] = 1.0 - got.size / (k1 - k0)
+        losses['robot/command (rig)'] = metrics['commands_missing'] / metrics['samples']
+        metrics['loss_by_topic'] = losses
+        metrics['loss_fraction'] = max(losses.values())
+        result[prefix] = metrics
+    return result
+
+
+# --- the floor --------------------------------------------------------------------------------
+def _pong(seconds: float) -> int:
+    """Echo every serialized ping back as a pong, from a dedicated wait-set thread."""
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+
+    from .rosutil import SAMPLE_QOS, SampleLoop
+    rclpy.init()
+    node = rclpy.create_node('bench_pong')
+    pub = node.create_publisher(WrenchStamped, FLOOR_TOPICS[1], SAMPLE_QOS)
+    loop = SampleLoop(node)
+    loop.add_subscription(WrenchStamped, FLOOR_TOPICS[0], pub.publish, raw=True)
+    loop.start()
+    time.sleep(seconds)
+    loop.stop()
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+def run_floor(seconds: float = 10.0, rate: float = 1000.0) -> dict:
+    """Round trip of a raw ping-pong between two processes at ``rate`` Hz for ``seconds``."""
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.serialization import serialize_message
+
+    from .rosutil import SAMPLE_QOS, SampleLoop, set_stamp
+    settle = 3.0
+    pong = subprocess.Popen([sys.executable, '-m', 'fowt_hil_dynamics.graph_bench', '--pong', str(seconds + 2 * settle)])
+    rtts: list[float] = []
+    rclpy.init()
+    node = rclpy.create_node('bench_ping')
+    loop = SampleLoop(node)
+    try:
+        pub = node.create_publisher(WrenchStamped, FLOOR_TOPICS[0], SAMPLE_QOS)
+        unpack = struct.Struct('<iI').unpack_from
+
+        def on_pong(data: bytes) -> None:
+            sec, nanosec = unpack(data, 4)
+            rtts.append((time.monotonic_ns() - sec * 1_000_000_000 - nanosec) * 1e-6)
+        loop.add_subscription(WrenchStamped, FLOOR_TOPICS[1], on_pong, raw=True)
+        loop.start()
+        deadline = time.monotonic() + 2 * settle
+        while pub.get_subscription_count() == 0 or node.count_publishers(FLOOR_TOPICS[1]) == 0:
+            if time.monotonic() > deadline:
+                raise RuntimeError('floor: the pong process did not appear')
+            time.sleep(0.05)
+        msg = WrenchStamped()
+        start = time.monotonic_ns()
+        period = round(1e9 / rate)
+        for k in range(round(seconds * rate)):
+            delay = start + k * period - time.monotonic_ns()
+            if delay > 0:
+                time.sleep(delay * 1e-9)
+            set_stamp(msg.header.stamp, time.monotonic_ns())
+            pub.publish(serialize_message(msg))
+        time.sleep(0.2)
+    finally:
+        loop.stop()
+        node.destroy_node()
+        rclpy.try_shutdown()
+        pong.terminate()
+        pong.wait(10)
+    sent = round(seconds * rate)
+    rtt = np.asarray(rtts)
+    return {'messages': sent, 'lost': sent - rtt.size,
+            'rtt_p50_ms': float(np.percentile(rtt, 50)), 'rtt_p99_ms': float(np.percentile(rtt, 99)),
+            'rtt_p999_ms': float(np.percentile(rtt, 99.9))}
+
+
+# --- report -----------------------------------------------------------------------------------
+def _row(label: str, values: list, fmt: str) -> str:
+    return f'{label:28s}' + ''.join(f'{format(v, fmt) if v is not None else "-":>14s}'
+                                    for v in values)
+
+
+def table(results: dict) -> str:
+    """The human-readable table of a benchmark's JSON."""
+    runs = [k for k in ('graph', 'baseline') if k in results]
+    prefixes = sorted(k for k in results[runs[0]] if k.startswith('wt'))
+    cols = [f'{r}.{p}' for r in runs for p in prefixes]
+    lines = [_row('', cols, 's'), '-' * (28 + 14 * len(cols))]
+    for key, fmt, scale in (('rate_hz', '.2f', 1), ('clock_slip', '.2e', 1),
+                            ('loss_fraction', '.2e', 1), ('latency_p50_ms', '.3f', 1),
+                            ('latency_p99_ms', '.3f', 1), ('latency_p999_ms', '.3f', 1),
+                            ('latency_max_ms', '.2f', 1),
+                            ('deadline_miss_fraction', '.2e', 1)):
+        target = TARGETS.get(key)
+        label = key + (f' (<= {target:g})' if target is not None else '')
+        lines.append(_row(label, [results[r][p][key] * scale for r in runs for p in prefixes],
+                          fmt))
+    lines.append(_row('cpu_total_percent (<= 150)',
+                      [results[r]['cpu_total_percent'] if p == prefixes[0] else None
+                       for r in runs for p in prefixes], '.0f'))
+    lines.append(_row('rss_mb', [results[r]['rss_mb'] if p == prefixes[0] else None
+                                 for r in runs for p in prefixes], '.0f'))
+    if 'floor' in results:
+        f = results['floor']
+        lines.append(f'floor (raw 2-process ping-pong, 1 kHz): RTT p50 {f["rtt_p50_ms"]:.3f} ms, '
+                     f'p99 {f["rtt_p99_ms"]:.3f} ms, {f["lost"]} of {f["messages"]} lost')
+    if 'baseline' in results and 'graph' in results:
+        ratios = [results['baseline'][p]['latency_p99_ms'] / results['graph'][p]['latency_p99_ms']
+                  for p in prefixes]
+        lines.append('baseline p99 / graph p99: ' + ', '.join(
+            f'{p} {r:.1f}x' for p, r in zip(prefixes, ratios, strict=True)) + ' (target >= 5x)')
+    if 'offline' in results:
+        o = results['offline']
+        lines.append(f'offline two-turbine simulation: {o["offline_real_time_factor_model_scale"]:.0f}x '
+                     f'real time (model scale; target >= 100x), integrator step '
+                     f'{o["step_us"]:.2f} us')
+    for r in runs:
+        procs = results[r]['processes']
+        lines.append(f'{r} CPU % by process: ' + ', '.join(
+            f'{k} {v["cpu_percent"]:.0f}' for k, v in procs.items()))
+    return '\n'.join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog='scripts/bench.sh', description=__doc__.split('\n')[0])
+    parser.add_argument('--duration', type=float, default=60.0,
+                        help='recorded model-scale seconds per graph run (default 60)')
+    parser.add_argument('--out', type=Path, help='JSON output (default runs/bench_<date>.json)')
+    parser.add_argument('--layout', choices=('per_node', 'per_turbine'), default='per_node',
+                        help='process layout of both runs (default per_node)')
+    parser.add_argument('--skip-baseline', action='store_true', help='graph run only')
+    parser.add_argument('--keep', type=Path, help='keep the runs (logs, bags, timing) here')
+    parser.add_argument('--cache-dir', help='identification cache (as run_farm.sh)')
+    parser.add_argument('--pong', type=float, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.pong is not None:
+        return _pong(args.pong)
+    if not args.duration > 0:
+        parser.error('--duration must be > 0')
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    out = args.out or Path(os.environ.get('FOWT_HIL_RUNS', 'runs')) / (
+        f'bench_{datetime.datetime.now():%Y%m%d-%H%M%S}.json')
+    results: dict = {'date': datetime.datetime.now().isoformat(timespec='seconds'),
+                     'layout': args.layout, 'duration_model_s': args.duration,
+                     'cpus': os.cpu_count()}
+    from .bench import run_benchmark
+    print('[bench] offline reference simulation', flush=True)
+    results['offline'] = run_benchmark(steps=50_000, repeats=3)
+    print('[bench] floor: raw DDS ping-pong, 10 s', flush=True)
+    results['floor'] = run_floor()
+    with tempfile.TemporaryDirectory(prefix='fowt_bench_') as tmp:
+        root = args.keep.resolve() if args.keep else Path(tmp)
+        for label, dispatch in (('graph', 'waitset'), ('baseline', 'executor')):
+            if label == 'baseline' and args.skip_baseline:
+                continue
+            print(f'[bench] {label}: {dispatch} dispatch, {args.layout}, '
+                  f'{args.duration:.0f} s model recorded', flush=True)
+            results[label] = run_graph(dispatch, args.layout, args.duration, root / label,
+                                       args.cache_dir, log=lambda s: print(s, flush=True))
+    text = table(results)
+    print(text)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(results, indent=2, default=float))
+    print(f'[bench] JSON: {out}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
