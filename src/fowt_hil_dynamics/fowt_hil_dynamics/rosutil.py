@@ -374,7 +374,7 @@ class _ProcessLoop:
             thread, last = self._thread, not self._owners
             if last:
                 self._thread = None
-            target = self._iteration + 2
+            target = self._iteration + 1  # the iteration running now ends its callback
         self._guard.trigger_guard_condition()
         if thread is None or threading.get_ident() == self._ident:
             return

@@ -54,8 +54,10 @@ from .rig import RigCore
 
 NODE_PARAMS = [
     NodeParam('mode', 'realtime', 'clocking of the samples', choices=('realtime', 'lockstep')),
-    NodeParam('lockstep_timeout', 0.05, 's (wall), longest wait for the command answering a '
-              'sample in lockstep before the next one is produced anyway', min=1e-4, max=60.0),
+    NodeParam('lockstep_timeout', 0.5, 's (wall), longest wait for the command answering a '
+              'sample in lockstep before the next one is produced anyway (long: on a loaded '
+              'machine a short one moves the robot on the previous set-point and spoils the run)',
+              min=1e-4, max=60.0),
     NodeParam('deadline_miss_threshold', 0.002, 's, loop latency counted as a deadline miss',
               min=1e-5, max=1.0),
     NodeParam('status_rate', 10.0, 'Hz, rate of rig/status', min=0.1, max=100.0),
@@ -207,7 +209,9 @@ class RigSimNode(Node):
         if self._timeout is not None and stamp >= self._stamp_ns:  # lockstep: answered
             self._timeout.cancel()
             self._timeout = None
-            self._produce(self._k + 1)
+            # next sample as a timer due now, not from here: the loop first finishes this
+            # sample (in-process deliveries), takes DDS messages and runs the other timers
+            self.sample_loop.call_at(0, self._tick)
 
     def _on_inflow(self, msg: Inflow) -> None:
         u = msg.rotor_effective_speed

@@ -1,0 +1,69 @@
+"""Issue 10, item 6: SIGINT or SIGTERM to the scenario runner stops every process of the graph
+within 5 s, leaves no process and no Fast DDS shared-memory file, and leaves finalised bags."""
+import json
+import signal
+import sys
+import time
+
+import psutil
+import pytest
+from rosbags.rosbag2 import Reader
+
+from fowt_hil_dynamics import process
+from fowt_hil_dynamics.analysis.data import bag_set
+
+pytestmark = pytest.mark.graph
+STOP_BOUND_S = 5.0
+
+
+@pytest.fixture(scope='module')
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp('identification_cache')
+
+
+@pytest.mark.parametrize('layout, signum', [('per_node', signal.SIGINT),
+                                            ('per_turbine', signal.SIGTERM)])
+def test_a_signal_to_the_runner_stops_the_graph_and_finalises_the_bag(tmp_path, cache, layout,
+                                                                     signum):
+    shm_before = process.shm_snapshot()
+    out = tmp_path / 'run'
+    argv = [sys.executable, '-m', 'fowt_hil_dynamics.farm', '--scenario', 'decay', '--duration',
+            '60', '--layout', layout, '--out', str(out), '--cache-dir', str(cache),
+            '--no-analysis']
+    farm = process.ManagedProcess('farm', argv, tmp_path / 'farm.log').start()
+    try:
+        deadline = time.monotonic() + 300
+        while '] phase decay_open_loop' not in farm.log_text() or not (
+                'recording' in farm.log_text() or 'released' in farm.log_text()):
+            assert farm.alive(), farm.log_text(4000)
+            assert time.monotonic() < deadline, farm.log_text(4000)
+            time.sleep(0.2)
+        children = [p.pid for p in psutil.Process(farm.pid).children(recursive=True)]
+        assert len(children) >= 3  # the graph is up: recorder and the turbines' processes
+        sent = time.monotonic()
+        farm.send(signum)
+        while farm.alive() and time.monotonic() - sent < 30:
+            time.sleep(0.05)
+        stopped_in = time.monotonic() - sent
+    finally:
+        farm.stop(sigint_timeout=30.0)
+    log = farm.log_text(6000)
+    assert stopped_in <= STOP_BOUND_S, f'runner took {stopped_in:.1f} s to stop\n{log}'
+    assert farm.returncode == 130, log
+    alive = [pid for pid in children if psutil.pid_exists(pid)
+             and psutil.Process(pid).status() != psutil.STATUS_ZOMBIE]
+    assert not alive, f'processes left: {alive}'
+    report = json.loads((out / 'run.json').read_text())
+    forced = [p for p in report['processes'] if p['stopped_by'] not in ('SIGINT', 'none')]
+    assert not forced, f'processes that needed more than SIGINT: {forced}'
+    left = process.shm_snapshot() - shm_before
+    assert not left, f'shared-memory files left: {sorted(left)}'
+    bags = bag_set(out / 'bag')
+    assert len(bags) == (1 if layout == 'per_node' else 3)
+    counts = {}
+    for bag in bags:
+        with Reader(bag) as reader:  # finalised: metadata.yaml and MCAP summary readable
+            for c in reader.connections:
+                counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
+    assert counts.get('/wt1/robot/command', 0) > 1000 and counts.get('/wt2/aero/wrench', 0) > 1000
+    assert counts.get('/hil/phase', 0) >= 1
