@@ -89,11 +89,28 @@ class _ResourceProbe:
 
 
 class _BenchRun(farm.FarmRun):
-    """A farm run that samples the processes' resources at the recording window's ends."""
+    """A farm run that samples the processes' resources at the recording window's ends. A run
+    that cannot finish its scenario (the baseline may not even tare) is measured from the
+    moment its whole graph was up to the failure."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self.probe = _ResourceProbe(self)
+        self.failure: str | None = None
+
+    def wait_for_nodes(self, expected, timeout: float = 30.0) -> None:
+        super().wait_for_nodes(expected, timeout)
+        if any(name == 'dynamics' for name, _ in expected):
+            self.probe.snapshot('start')
+
+    def run(self) -> int:
+        try:
+            return super().run()
+        except RuntimeError as exc:
+            self.failure = str(exc).splitlines()[0]
+            self.probe.snapshot('end')
+            self.log(f'[bench] scenario not completed ({self.failure}); measuring up to here')
+            return 0
 
     def mark(self, phase: str, event: str, turbine: str | None, stamp_ns: int) -> None:
         if event == 'end' and turbine == self.prefixes[0]:
@@ -176,17 +193,18 @@ def run_graph(dispatch: str, layout: str, duration: float, workdir: Path,
     if code != 0:
         raise RuntimeError(f'{dispatch} run failed (exit {code}); logs in {workdir / "run"}')
     result: dict = run.probe.usage()
-    windows = {}
-    for event in run.events:
-        windows.setdefault(event['turbine'], {})[event['event']] = event['stamp_ns']
+    result['scenario_completed'] = run.failure is None
+    if run.failure:
+        result['failure'] = run.failure
+    window_s = [round(run.probe.samples[k][0] * 1e9) for k in ('start', 'end')]
     topics = [f'/{p}/{t}' for p in run.prefixes for t in LOOP_TOPICS]
     stamps = _bag_stamps(workdir / 'run' / 'bag', topics)
     for prefix in run.prefixes:
         with np.load(workdir / f'timing_{prefix}.npz') as data:
             timing = {k: data[k] for k in data.files}
         t0, dt = int(timing['t0_ns']), int(timing['dt_ns'])
-        start, end = windows[prefix]['start'], windows[prefix]['end']
-        k0, k1 = (start - t0) // dt, (end - t0) // dt
+        k0, k1 = np.searchsorted(timing['published_ns'][timing['published_ns'] >= 0], window_s)
+        start, end = t0 + k0 * dt, t0 + k1 * dt
         metrics = loop_metrics(timing, k0, k1)
         losses = {}
         for topic in LOOP_TOPICS:
