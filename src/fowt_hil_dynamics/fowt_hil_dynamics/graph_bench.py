@@ -22,17 +22,15 @@ import argparse
 import datetime
 import json
 import os
-import struct
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
-from . import farm, names, process
+from . import farm, names
 
 LOOP_TOPICS = (names.LOAD_CELL_WRENCH, names.ROBOT_JOINT_STATES, names.AERO_WRENCH,
                names.PLATFORM_JOINT_STATES, names.ROBOT_COMMAND)
@@ -140,17 +138,16 @@ def bench_scenario(dispatch: str, duration: float, workdir: Path) -> dict:
 
 
 def _bag_stamps(bag: Path, topics: list[str]) -> dict[str, np.ndarray]:
-    """Header stamps (ns) per topic of a bag's MCAP file, read from the CDR bytes (the header
-    stamp follows the 4-byte encapsulation: int32 sec, uint32 nanosec)."""
+    """Header stamps (ns) per topic of the MCAP files of a run's bags, read from the CDR bytes."""
     from mcap.reader import make_reader
-    stamps: dict[str, list[int]] = {t: [] for t in topics}
-    unpack = struct.Struct('<iI').unpack_from
+
     from .analysis.data import bag_set
+    from .rosutil import cdr_stamp_ns
+    stamps: dict[str, list[int]] = {t: [] for t in topics}
     for path in (p for b in bag_set(bag) for p in b.glob('*.mcap')):
         with path.open('rb') as handle:
             for _, channel, message in make_reader(handle).iter_messages(topics=topics):
-                sec, nanosec = unpack(message.data, 4)
-                stamps[channel.topic].append(sec * 1_000_000_000 + nanosec)
+                stamps[channel.topic].append(cdr_stamp_ns(message.data))
     return {t: np.asarray(v, dtype=np.int64) for t, v in stamps.items()}
 
 
@@ -244,20 +241,18 @@ def run_floor(seconds: float = 10.0, rate: float = 1000.0) -> dict:
     from geometry_msgs.msg import WrenchStamped
     from rclpy.serialization import serialize_message
 
-    from .rosutil import SAMPLE_QOS, SampleLoop, set_stamp
+    from .rosutil import SAMPLE_QOS, SampleLoop, cdr_stamp_ns, set_stamp
     settle = 3.0
-    pong = subprocess.Popen([sys.executable, '-m', 'fowt_hil_dynamics.graph_bench', '--pong', str(seconds + 2 * settle)])
+    pong = subprocess.Popen([sys.executable, '-m', 'fowt_hil_dynamics.graph_bench', '--pong',
+                             str(seconds + 2 * settle)])
     rtts: list[float] = []
     rclpy.init()
     node = rclpy.create_node('bench_ping')
     loop = SampleLoop(node)
     try:
         pub = node.create_publisher(WrenchStamped, FLOOR_TOPICS[0], SAMPLE_QOS)
-        unpack = struct.Struct('<iI').unpack_from
-
         def on_pong(data: bytes) -> None:
-            sec, nanosec = unpack(data, 4)
-            rtts.append((time.monotonic_ns() - sec * 1_000_000_000 - nanosec) * 1e-6)
+            rtts.append((time.monotonic_ns() - cdr_stamp_ns(data)) * 1e-6)
         loop.add_subscription(WrenchStamped, FLOOR_TOPICS[1], on_pong, raw=True)
         loop.start()
         deadline = time.monotonic() + 2 * settle
@@ -283,9 +278,9 @@ def run_floor(seconds: float = 10.0, rate: float = 1000.0) -> dict:
         pong.wait(10)
     sent = round(seconds * rate)
     rtt = np.asarray(rtts)
-    return {'messages': sent, 'lost': sent - rtt.size,
-            'rtt_p50_ms': float(np.percentile(rtt, 50)), 'rtt_p99_ms': float(np.percentile(rtt, 99)),
-            'rtt_p999_ms': float(np.percentile(rtt, 99.9))}
+    p50, p99, p999 = np.percentile(rtt, [50.0, 99.0, 99.9])
+    return {'messages': sent, 'lost': sent - rtt.size, 'rtt_p50_ms': float(p50),
+            'rtt_p99_ms': float(p99), 'rtt_p999_ms': float(p999)}
 
 
 # --- report -----------------------------------------------------------------------------------
@@ -300,15 +295,13 @@ def table(results: dict) -> str:
     prefixes = sorted(k for k in results[runs[0]] if k.startswith('wt'))
     cols = [f'{r}.{p}' for r in runs for p in prefixes]
     lines = [_row('', cols, 's'), '-' * (28 + 14 * len(cols))]
-    for key, fmt, scale in (('rate_hz', '.2f', 1), ('clock_slip', '.2e', 1),
-                            ('loss_fraction', '.2e', 1), ('latency_p50_ms', '.3f', 1),
-                            ('latency_p99_ms', '.3f', 1), ('latency_p999_ms', '.3f', 1),
-                            ('latency_max_ms', '.2f', 1),
-                            ('deadline_miss_fraction', '.2e', 1)):
+    for key, fmt in (('rate_hz', '.2f'), ('clock_slip', '.2e'), ('loss_fraction', '.2e'),
+                     ('latency_p50_ms', '.3f'), ('latency_p99_ms', '.3f'),
+                     ('latency_p999_ms', '.3f'), ('latency_max_ms', '.2f'),
+                     ('deadline_miss_fraction', '.2e')):
         target = TARGETS.get(key)
         label = key + (f' (<= {target:g})' if target is not None else '')
-        lines.append(_row(label, [results[r][p][key] * scale for r in runs for p in prefixes],
-                          fmt))
+        lines.append(_row(label, [results[r][p][key] for r in runs for p in prefixes], fmt))
     lines.append(_row('cpu_total_percent (<= 150)',
                       [results[r]['cpu_total_percent'] if p == prefixes[0] else None
                        for r in runs for p in prefixes], '.0f'))
@@ -325,9 +318,9 @@ def table(results: dict) -> str:
             f'{p} {r:.1f}x' for p, r in zip(prefixes, ratios, strict=True)) + ' (target >= 5x)')
     if 'offline' in results:
         o = results['offline']
-        lines.append(f'offline two-turbine simulation: {o["offline_real_time_factor_model_scale"]:.0f}x '
-                     f'real time (model scale; target >= 100x), integrator step '
-                     f'{o["step_us"]:.2f} us')
+        factor = o['offline_real_time_factor_model_scale']
+        lines.append(f'offline two-turbine simulation: {factor:.0f}x real time (model scale; '
+                     f'target >= 100x), integrator step {o["step_us"]:.2f} us')
     for r in runs:
         procs = results[r]['processes']
         lines.append(f'{r} CPU % by process: ' + ', '.join(

@@ -171,7 +171,8 @@ class RecorderNode(Node):
         self._polled: list = []
         if self.sample_loop.dedicated:
             self.sample_loop.start()
-            self.sample_loop.call_at(time.monotonic_ns() + self._flush_ns, self._flush)
+            self.sample_loop.call_every(self._flush_ns, self._sink.flush,
+                                        time.monotonic_ns() + self._flush_ns)
         else:
             self.create_timer(p['flush_period'], self._sink.flush)
         self._scan()
@@ -207,11 +208,6 @@ class RecorderNode(Node):
             self._polled.append(self.sample_loop.add_subscription(
                 cls, topic, write, _adapted_qos(infos, self._depth), raw=True,
                 poll_period=self._poll))
-
-    def _flush(self) -> None:
-        """Sample-loop timer: hand the pending chunk to the file every ``flush_period``."""
-        self._sink.flush()
-        self.sample_loop.call_at(time.monotonic_ns() + self._flush_ns, self._flush)
 
     def _diagnose(self):
         if self._sink.error is not None:

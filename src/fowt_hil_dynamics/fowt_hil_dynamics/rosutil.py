@@ -181,6 +181,16 @@ def stamp_to_ns(stamp) -> int:
     return stamp.sec * NS_PER_S + stamp.nanosec
 
 
+_STAMP = struct.Struct('<iI')
+
+
+def cdr_stamp_ns(data: bytes) -> int:
+    """Header stamp (ns) of a serialized message whose first field is a std_msgs/Header (it
+    follows the 4-byte CDR encapsulation: int32 sec, uint32 nanosec)."""
+    sec, nanosec = _STAMP.unpack_from(data, 4)
+    return sec * NS_PER_S + nanosec
+
+
 def set_stamp(stamp, t_ns: int) -> None:
     """Write integer nanoseconds into a builtin_interfaces/Time in place."""
     stamp.sec, stamp.nanosec = divmod(int(t_ns), NS_PER_S)
@@ -211,17 +221,22 @@ PRIORITY_PARAM = NodeParam(
     'runs with normal scheduling', min=0, max=99)
 
 
+def _declared(node, spec: NodeParam):
+    """The value of a parameter several parts of a node may ask for, declared on first use."""
+    if not node.has_parameter(spec.name):
+        declare_parameters(node, [spec])
+    return node.get_parameter(spec.name).value
+
+
 def dispatch_mode(node) -> str:
-    """The node's ``dispatch`` parameter, declared on first use."""
-    if not node.has_parameter(DISPATCH_PARAM.name):
-        declare_parameters(node, [DISPATCH_PARAM])
-    return node.get_parameter(DISPATCH_PARAM.name).value
+    """The node's ``dispatch`` parameter."""
+    return _declared(node, DISPATCH_PARAM)
 
 
 class _Subscription:
     """One 1 kHz subscription served by the process's loop thread."""
 
-    __slots__ = ('sub', 'handle', 'callback', 'raw', 'owner', 'copies', 'stamp_offset', 'inbox')
+    __slots__ = ('sub', 'handle', 'callback', 'raw', 'owner', 'copies', 'stamped', 'inbox')
 
     def __init__(self, sub, callback: Callable, raw: bool, owner: 'SampleLoop',
                  polled: bool = False):
@@ -236,7 +251,7 @@ class _Subscription:
         self.copies: dict[int, None] = {}
         """Stamps delivered in-process whose DDS copy has not been taken yet (insertion order)."""
         fields = list(sub.msg_type.get_fields_and_field_types().items())
-        self.stamp_offset = 4 if fields and fields[0] == ('header', 'std_msgs/Header') else None
+        self.stamped = bool(fields) and fields[0] == ('header', 'std_msgs/Header')
 
     def expect_copy(self, stamp: int) -> None:
         copies = self.copies
@@ -253,12 +268,11 @@ class _Subscription:
             for msg in inbox:
                 callback(serialize_message(msg) if self.raw else msg)
         while True:
-            if self.copies and self.stamp_offset is not None:
+            if self.copies and self.stamped:
                 taken = handle.take_message(msg_type, True)
                 if taken is None:
                     return
-                sec, nanosec = _STAMP.unpack_from(taken[0], self.stamp_offset)
-                stamp = sec * NS_PER_S + nanosec
+                stamp = cdr_stamp_ns(taken[0])
                 if stamp in self.copies:
                     del self.copies[stamp]
                     continue
@@ -271,7 +285,6 @@ class _Subscription:
 
 
 _MAX_PENDING_COPIES = 4096
-_STAMP = struct.Struct('<iI')
 _IDLE_WAIT_NS = 200_000_000
 
 
@@ -408,6 +421,9 @@ class _ProcessLoop:
     def call_at(self, deadline_ns: int, callback: Callable, owner: 'SampleLoop') -> _Timer:
         timer = _Timer(int(deadline_ns), callback, owner)
         with self._lock:
+            if owner not in self._owners:  # stopped (e.g. a periodic timer re-arming itself)
+                timer.cancelled = True
+                return timer
             heapq.heappush(self._timers, timer)
         if threading.get_ident() != self._ident:
             self._guard.trigger_guard_condition()
@@ -492,11 +508,11 @@ class _ProcessLoop:
                                 entry.take_all()
                                 self._drain()
                     now = time.monotonic_ns()
-                    while True:
-                        with self._lock:
-                            if not (timers and timers[0].deadline <= now):
-                                break
-                            timer = heapq.heappop(timers)
+                    due = []
+                    with self._lock:  # the timers due now; those they arm wait for the next turn
+                        while timers and timers[0].deadline <= now:
+                            due.append(heapq.heappop(timers))
+                    for timer in due:
                         if not timer.cancelled:
                             timer.callback()
                             self._drain()
@@ -540,7 +556,7 @@ class SamplePublisher:
             self.publisher.publish(msg)
             return
         if self.publisher.get_subscription_count() > len(local):  # readers outside the process
-            stamp = msg.header.stamp.sec * NS_PER_S + msg.header.stamp.nanosec
+            stamp = stamp_to_ns(msg.header.stamp)
             for entry in local:
                 entry.expect_copy(stamp)
             self.publisher.publish(msg)
@@ -560,19 +576,15 @@ class SampleLoop:
     executor (the benchmark's baseline) and ``call_at`` is not available.
     """
 
-    def __init__(self, node, name: str = 'sample_loop'):
+    def __init__(self, node):
         self._node = node
-        self.name = name
         self.dedicated = dispatch_mode(node) == 'waitset'
         self._group = _DedicatedGroup() if self.dedicated else None
         self._loop = _ProcessLoop.of(node.context) if self.dedicated else None
-        if not node.has_parameter(PRIORITY_PARAM.name):
-            declare_parameters(node, [PRIORITY_PARAM])
-        self._priority = node.get_parameter(PRIORITY_PARAM.name).value
+        self._priority = _declared(node, PRIORITY_PARAM)
         self._entries: list[_Subscription] = []
         self._polled: list[_Subscription] = []
         self._poll_ns: int | None = None
-        self._next_poll = 0
         self._polling = False
         self._attached = False
 
@@ -602,13 +614,7 @@ class SampleLoop:
     def _start_polling(self) -> None:
         if self._polled and not self._polling:
             self._polling = True
-            self._next_poll = time.monotonic_ns()
-            self.call_at(self._next_poll, self._poll)
-
-    def _poll(self) -> None:
-        self.take_now()
-        self._next_poll += self._poll_ns
-        self.call_at(max(self._next_poll, time.monotonic_ns()), self._poll)
+            self.call_every(self._poll_ns, self.take_now)
 
     def take_now(self) -> None:
         """Take what the polled subscriptions hold (loop thread, or any thread after stop)."""
@@ -622,6 +628,17 @@ class SampleLoop:
         if self._loop is None:
             raise RuntimeError('call_at needs dispatch waitset')
         return self._loop.call_at(deadline_ns, callback, self)
+
+    def call_every(self, period_ns: int, callback: Callable, first_ns: int | None = None) -> None:
+        """Run ``callback`` in the loop thread every ``period_ns`` (from ``first_ns``, default
+        now) until :meth:`stop`; a late run does not make the next ones come in a burst."""
+        due = [time.monotonic_ns() if first_ns is None else first_ns]
+
+        def tick() -> None:
+            callback()
+            due[0] += period_ns
+            self.call_at(max(due[0], time.monotonic_ns()), tick)
+        self.call_at(due[0], tick)
 
     def start(self) -> None:
         if self.dedicated and not self._attached:

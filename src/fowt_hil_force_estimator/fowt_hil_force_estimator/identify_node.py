@@ -85,7 +85,7 @@ class CampaignDriver:
         self.enc_stamp, self.enc = [], []
         self.wr_stamp, self.wr = [], []
         self._msg_type = JointState
-        self.loop = SampleLoop(self.node, 'identify_loop')
+        self.loop = SampleLoop(self.node)
         self._pub = self.loop.create_publisher(JointState, names.ROBOT_COMMAND)
         self.loop.add_subscription(JointState, names.ROBOT_JOINT_STATES, self._on_joints)
         self.loop.add_subscription(WrenchStamped, names.LOAD_CELL_WRENCH, self._on_wrench)

@@ -112,7 +112,8 @@ class RigSimNode(Node):
         self._latencies: list[float] = []
         self.timing = TimingLog() if p['timing_log'] else None
 
-        # Latest command and inflow; the core is shared with the runtime parameter callback.
+        # Latest command and inflow; the lock guards the core against the runtime parameter
+        # callback (executor thread).
         self._lock = threading.Lock()
         self._command = ((0.0, 0.0), None)
         self._command_stamp = -1
@@ -211,7 +212,7 @@ class RigSimNode(Node):
             self._timeout = None
             # next sample as a timer due now, not from here: the loop first finishes this
             # sample (in-process deliveries), takes DDS messages and runs the other timers
-            self.sample_loop.call_at(0, self._tick)
+            self.sample_loop.call_at(time.monotonic_ns(), self._tick)
 
     def _on_inflow(self, msg: Inflow) -> None:
         u = msg.rotor_effective_speed
