@@ -9,7 +9,7 @@ import psutil
 import pytest
 from rosbags.rosbag2 import Reader
 
-from fowt_hil_dynamics import process
+from fowt_hil_dynamics import bagio, process
 from fowt_hil_dynamics.analysis.data import bag_set
 
 pytestmark = pytest.mark.graph
@@ -61,9 +61,15 @@ def test_a_signal_to_the_runner_stops_the_graph_and_finalises_the_bag(tmp_path, 
     bags = bag_set(out / 'bag')
     assert len(bags) == (1 if layout == 'per_node' else 3)
     counts = {}
+    store = bagio.project_typestore()
     for bag in bags:
         with Reader(bag) as reader:  # finalised: metadata.yaml and MCAP summary readable
             for c in reader.connections:
                 counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
+            decoded = set()
+            for connection, _, raw in reader.messages():  # every message decodes (strict CDR)
+                store.deserialize_cdr(raw, connection.msgtype)
+                decoded.add(connection.topic)
+            assert decoded == {c.topic for c in reader.connections if c.msgcount}
     assert counts.get('/wt1/robot/command', 0) > 1000 and counts.get('/wt2/aero/wrench', 0) > 1000
     assert counts.get('/hil/phase', 0) >= 1

@@ -44,13 +44,13 @@ NODE_CLASSES = {
     'recorder': 'fowt_hil_dynamics.recorder_node:RecorderNode',
 }
 TURBINE_TOPICS = '/wt[0-9]+/.*'
+"""Topics a turbine's own recorder takes in the ``per_turbine`` layout (the global one the rest)."""
 LOOP_PRIORITY = 50
 """SCHED_FIFO priority of the turbines' 1 kHz loop threads in real time (ros2_control's default
 for its control thread); a scenario may set ``realtime_priority`` per node (0: normal)."""
 TURBINE_RECORDER_POLL_S = 0.004
-"""A turbine's recorder serialises and writes its in-process messages in batches this often:
-small enough not to hold up the next sample (~20 messages), large enough to run warm."""
-"""Topics a turbine's own recorder takes in the ``per_turbine`` layout (the global one the rest)."""
+"""A turbine's recorder takes and writes its messages in batches this often: small enough not to
+hold up the next sample (~20 messages), large enough to run warm."""
 PHASE_KINDS = ('decay', 'steady_wind')
 PHASE_QOS_DEPTH = 100
 """Phase markers are transient-local: a recorder that subscribes late still gets them all."""

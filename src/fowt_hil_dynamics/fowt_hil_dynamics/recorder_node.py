@@ -2,9 +2,10 @@
 
 Usage: ``recorder --ros-args -p output:=DIR/bag`` (the directory must not exist yet). The farm
 runs one globally; in the ``per_turbine`` layout each turbine's process also hosts one for that
-turbine's topics (``include_regex``), which then receives the 1 kHz streams in-process (no DDS
-hop: the cheapest way to record 10 000 messages per second on two cores, as rosbag2's
-composable recorder does) and writes its own bag beside the global one.
+turbine's topics (``include_regex``) and writes its own bag beside the global one: DDS then
+hands it the 1 kHz streams inside the process (no transport, no other process to wake), the
+cheapest way to record 10 000 messages per second on two cores, as rosbag2's composable
+recorder does.
 
 - The graph is re-scanned every ``rescan_period``; each new topic whose name matches
   ``include_regex`` and not ``exclude_regex`` gets a raw subscription (serialized CDR bytes, never
@@ -13,8 +14,7 @@ composable recorder does) and writes its own bag beside the global one.
   profiles are recorded in the bag.
 - The process's 1 kHz loop (:class:`fowt_hil_dynamics.rosutil.SampleLoop`) takes every queued
   message of every subscription each ``poll_period`` and appends it to the bag
-  (:class:`fowt_hil_dynamics.bagio.ChunkedBagWriter`); messages published in the same process
-  arrive serialized as they are published. A recorder needs throughput, not latency: taking in
+  (:class:`fowt_hil_dynamics.bagio.ChunkedBagWriter`). A recorder needs throughput, not latency: taking in
   batches avoids a wake-up per message (a message costs one take and one append), and
   ``queue_depth`` per subscription absorbs the gaps. The log time of a message is when the
   recorder took it (at most ``poll_period`` after its reception); analyses use header stamps.

@@ -36,7 +36,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 
 from .names import prefix_from_namespace
@@ -246,8 +246,7 @@ class _Subscription:
         self.raw = raw
         self.owner = owner
         self.inbox: list | None = [] if polled else None
-        """Polled subscriptions: in-process messages kept until the next poll (serialised
-        then, in one batch, for a raw one)."""
+        """Polled subscriptions: in-process messages kept until the next poll."""
         self.copies: dict[int, None] = {}
         """Stamps delivered in-process whose DDS copy has not been taken yet (insertion order)."""
         fields = list(sub.msg_type.get_fields_and_field_types().items())
@@ -266,7 +265,7 @@ class _Subscription:
         if self.inbox:
             inbox, self.inbox = self.inbox, []
             for msg in inbox:
-                callback(serialize_message(msg) if self.raw else msg)
+                callback(msg)
         while True:
             if self.copies and self.stamped:
                 taken = handle.take_message(msg_type, True)
@@ -402,9 +401,13 @@ class _ProcessLoop:
                                 timeout)
 
     def _reindex(self) -> None:
+        """Index the in-process receivers by topic. A raw subscription (a recorder) is not one:
+        it takes the DDS copy, whose bytes are exactly what the wire carries (rclpy's own
+        serialize_message pads the end, which strict CDR readers refuse)."""
         local: dict[str, list[_Subscription]] = {}
         for entry in (*self._subs, *self._polled):
-            local.setdefault(entry.sub.topic_name, []).append(entry)
+            if not entry.raw:
+                local.setdefault(entry.sub.topic_name, []).append(entry)
         self._local = {topic: tuple(entries) for topic, entries in local.items()}
         self._changed = True
 
@@ -456,7 +459,7 @@ class _ProcessLoop:
             if entry.inbox is not None:
                 entry.inbox.append(msg)
             else:
-                entry.callback(serialize_message(msg) if entry.raw else msg)
+                entry.callback(msg)
 
     def _run(self) -> None:
         self._ident = threading.get_ident()
