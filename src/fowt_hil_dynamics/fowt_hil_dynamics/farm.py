@@ -5,9 +5,9 @@
 
 A scenario is a YAML file (shipped ones: ``--list``; copy one to make your own) naming the
 turbines, node parameters and a list of phases. The runner writes one params file per turbine
-(``DIR/params/wtN.yaml``, a section per node), starts the rig, identifies the rotor-nacelle when
-no identification matches the rig configuration in the cache, starts the rest of the graph and
-the recorder, waits until every node is discoverable, then sequences each phase on the rig's
+(``DIR/params/wtN.yaml``, a section per node), starts the rigs in lockstep and identifies the
+rotor-nacelle when no identification matches the rig configuration in the cache, then starts the
+graph (rigs again, with the scenario's clock) and the recorders, waits until every node is discoverable, then sequences each phase on the rig's
 time base (tare, arm, equilibrium, settle, release, record, ramp down), marks the phases on
 ``/hil/phase`` for the analysis, stops everything by PID, and runs the analysis of the bag.
 Ctrl-C (SIGINT) or SIGTERM stops the whole graph cleanly. One log per process in ``DIR/logs``.
@@ -410,22 +410,22 @@ class FarmRun:
             self._start('recorder', [process.resolve_executable('recorder'),
                                      *process.ros_args(params=params)])
         for prefix in self.prefixes:
+            # identification rigs run in lockstep whatever the scenario's clock: a calibration
+            # needs every sample answered, not wall-clock pacing
             self._start(f'{prefix}_rig_sim', [process.resolve_executable('rig_sim'),
                                               *process.ros_args(namespace=f'/{prefix}',
-                                                                params_file=self._params_file(prefix))])
+                                                                params_file=self._params_file(prefix),
+                                                                params={'mode': 'lockstep'})])
         self.wait_for_nodes([('rig_sim', f'/{p}') for p in self.prefixes]
                             + ([('recorder', '/')] if self.record else []))
         self.write_params(self.identify())
-        rest = [n for n in TURBINE_NODES if n != 'rig_sim']
-        if self.layout == 'per_turbine':
-            # the rig joins its turbine's process: the whole loop then runs in one thread
-            rigs = [p for p in self.procs if p.name.endswith('_rig_sim')]
-            process.stop_all(rigs)
-            self.procs = [p for p in self.procs if p not in rigs]
-            rest = list(TURBINE_NODES) + (['recorder'] if self.turbine_recorders else [])
+        rigs = [p for p in self.procs if p.name.endswith('_rig_sim')]
+        process.stop_all(rigs)  # the graph's rigs start with the scenario's clock and layout
+        self.procs = [p for p in self.procs if p not in rigs]
+        nodes = list(TURBINE_NODES) + (['recorder'] if self.turbine_recorders else [])
         for prefix in self.prefixes:
-            self.start_nodes(prefix, rest)
-        self.wait_for_nodes([(n, f'/{p}') for p in self.prefixes for n in rest])
+            self.start_nodes(prefix, nodes)
+        self.wait_for_nodes([(n, f'/{p}') for p in self.prefixes for n in nodes])
         self.log('[farm] graph up: ' + ', '.join(f'/{p}/{n}' for p in self.prefixes
                                                  for n in TURBINE_NODES))
         for prefix in self.prefixes:
@@ -589,8 +589,10 @@ def main(argv=None) -> int:
                         'phase, overriding the scenario')
     parser.add_argument('--out', type=Path, help='output directory (default: '
                         'runs/<date>_<scenario>)')
-    parser.add_argument('--layout', choices=('per_node', 'per_turbine'), default='per_node',
-                        help='one process per node, or one per turbine')
+    parser.add_argument('--layout', choices=('per_node', 'per_turbine'),
+                        help='one process per node, or one per turbine (default: per_turbine '
+                        'in real time, where it is what holds 1 kHz on a small machine; '
+                        'per_node in lockstep)')
     parser.add_argument('--clock', choices=('realtime', 'lockstep'),
                         help='override the scenario\'s rig clock')
     parser.add_argument('--cache-dir', help='identification cache (default: $FOWT_HIL_CACHE or '
@@ -615,7 +617,8 @@ def main(argv=None) -> int:
     stem = Path(args.scenario).stem
     runs = Path(os.environ.get('FOWT_HIL_RUNS', 'runs'))
     out = args.out or runs / f'{datetime.datetime.now():%Y%m%d-%H%M%S}_{stem}'
-    run = FarmRun(scenario, out.resolve(), args.layout, args.cache_dir,
+    layout = args.layout or ('per_turbine' if scenario['clock'] == 'realtime' else 'per_node')
+    run = FarmRun(scenario, out.resolve(), layout, args.cache_dir,
                   record=not args.no_record, analyse=not args.no_analysis)
     def on_signal(signum, frame):
         raise KeyboardInterrupt

@@ -333,8 +333,9 @@ def main(argv=None) -> int:
     parser.add_argument('--duration', type=float, default=60.0,
                         help='recorded model-scale seconds per graph run (default 60)')
     parser.add_argument('--out', type=Path, help='JSON output (default runs/bench_<date>.json)')
-    parser.add_argument('--layout', choices=('per_node', 'per_turbine'), default='per_node',
-                        help='process layout of both runs (default per_node)')
+    parser.add_argument('--layout', choices=('per_node', 'per_turbine'), default='per_turbine',
+                        help='process layout of both runs (default per_turbine, the farm\'s '
+                        'real-time layout)')
     parser.add_argument('--skip-baseline', action='store_true', help='graph run only')
     parser.add_argument('--keep', type=Path, help='keep the runs (logs, bags, timing) here')
     parser.add_argument('--cache-dir', help='identification cache (as run_farm.sh)')
