@@ -7,9 +7,10 @@ A scenario is a YAML file (shipped ones: ``--list``; copy one to make your own) 
 turbines, node parameters and a list of phases. The runner writes one params file per turbine
 (``DIR/params/wtN.yaml``, a section per node), starts the rigs in lockstep and identifies the
 rotor-nacelle when no identification matches the rig configuration in the cache, then starts the
-graph (rigs again, with the scenario's clock) and the recorders, waits until every node is discoverable, then sequences each phase on the rig's
-time base (tare, arm, equilibrium, settle, release, record, ramp down), marks the phases on
-``/hil/phase`` for the analysis, stops everything by PID, and runs the analysis of the bag.
+graph (rigs again, with the scenario's clock) and the recorders, waits until every node is
+discoverable, then sequences each phase on the rig's time base (tare, arm, equilibrium, settle,
+release, record, ramp down), marks the phases on ``/hil/phase`` for the analysis, stops
+everything by PID, and runs the analysis of the bag.
 Ctrl-C (SIGINT) or SIGTERM stops the whole graph cleanly. One log per process in ``DIR/logs``.
 """
 from __future__ import annotations
