@@ -16,8 +16,9 @@ recorder does.
   message of every subscription each ``poll_period`` and appends it to the bag
   (:class:`fowt_hil_dynamics.bagio.ChunkedBagWriter`). A recorder needs throughput, not
   latency: taking in batches avoids a wake-up per message (a message costs one take and one
-  append), and ``queue_depth`` per subscription absorbs the gaps. The log time of a message is when the
-  recorder took it (at most ``poll_period`` after its reception); analyses use header stamps.
+  append), and ``queue_depth`` per subscription absorbs the gaps. The log time of a message is
+  when the recorder took it (at most ``poll_period`` after its reception); analyses use header
+  stamps.
 - Every ``flush_period`` the pending MCAP chunk goes to the file, so a killed recorder loses at
   most that much (``fowt-bag-recover BAGDIR`` rebuilds the bag). SIGINT/SIGTERM finalise the bag
   (summary, ``metadata.yaml``) and log the per-topic message counts.
