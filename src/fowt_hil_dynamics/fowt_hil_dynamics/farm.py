@@ -411,12 +411,14 @@ class FarmRun:
             self._start('recorder', [process.resolve_executable('recorder'),
                                      *process.ros_args(params=params)])
         for prefix in self.prefixes:
-            # identification rigs run in lockstep whatever the scenario's clock: a calibration
-            # needs every sample answered, not wall-clock pacing
+            # identification rigs run in lockstep (so on the wait-set path) whatever the
+            # scenario's clock and dispatch: a calibration needs every sample answered
             self._start(f'{prefix}_rig_sim', [process.resolve_executable('rig_sim'),
-                                              *process.ros_args(namespace=f'/{prefix}',
-                                                                params_file=self._params_file(prefix),
-                                                                params={'mode': 'lockstep'})])
+                                              *process.ros_args(
+                                                  namespace=f'/{prefix}',
+                                                  params_file=self._params_file(prefix),
+                                                  params={'mode': 'lockstep',
+                                                          'dispatch': 'waitset'})])
         self.wait_for_nodes([('rig_sim', f'/{p}') for p in self.prefixes]
                             + ([('recorder', '/')] if self.record else []))
         self.write_params(self.identify())

@@ -187,8 +187,9 @@ def run_graph(dispatch: str, layout: str, duration: float, workdir: Path,
         code = run.run()
     finally:
         code = run.finish(code)
-    if code != 0:
-        raise RuntimeError(f'{dispatch} run failed (exit {code}); logs in {workdir / "run"}')
+    if code != 0 or 'start' not in run.probe.samples:
+        raise RuntimeError(f'{dispatch} run failed before its graph was up (exit {code}): '
+                           f'{run.failure or ""}; logs in {workdir / "run"}')
     result: dict = run.probe.usage()
     result['scenario_completed'] = run.failure is None
     if run.failure:
