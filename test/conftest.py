@@ -71,6 +71,13 @@ def pytest_runtest_makereport(item, call):
                                     managed.log_text()))
 
 
+@pytest.fixture(scope='session')
+def cache(tmp_path_factory):
+    """Identification cache shared by the graph tests of this run: the first scenario run
+    identifies the rigs (once per rig configuration), the others find it."""
+    return tmp_path_factory.mktemp('identification_cache')
+
+
 @pytest.fixture
 def ros_context():
     """An initialised rclpy context for this test, shut down afterwards."""

@@ -53,11 +53,6 @@ def run_farm(tmp, name, content, cache):
 
 
 @pytest.fixture(scope='module')
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp('identification_cache')
-
-
-@pytest.fixture(scope='module')
 def decay_run(tmp_path_factory, cache):
     return run_farm(tmp_path_factory.mktemp('decay'), 'decay', scenario(), cache)
 

@@ -91,25 +91,32 @@ def test_modes_reset_faults_and_bad_input(launcher, ros_node):
     assert reply.surge * 150.0 == pytest.approx(-12.0, rel=0.03)
     assert math.degrees(reply.pitch) == pytest.approx(-2.0, rel=0.03)
 
-    # bad input is rejected and counted, the loop goes on, nothing non-finite comes out
+    # bad input is rejected and counted without using up its sample's stamp; nothing
+    # non-finite comes out
     base = 1000
     feed.send(base, 0.0, 0.0)
-    feed.send(base + 1, math.nan, 0.0)
-    feed.send(base + 2, 0.0, 0.0, frame='wt1_load_cell')
-    feed.send(base + 3, 1e9, 0.0)
+    feed.send(base + 1, math.nan, 0.0, wait=False)
+    feed.send(base + 1, 0.0, 0.0, frame='wt1_load_cell', wait=False)
+    feed.send(base + 1, 1e9, 0.0, wait=False)
+    feed.send(base + 1, 0.0, 0.0)                          # the sample itself, valid
     assert all(math.isfinite(v) for p, v in feed.states.values() for v in (*p, *v))
     assert feed.wait_status(lambda s: s.rejected_inputs >= 3 and s.fault_flags == 0)
 
-    # a small gap is bridged and counted; a large one is a fault; a reset clears it
-    feed.send(base + 7, 0.0, 0.0)                          # 3 samples missing
+    # a small gap is bridged and counted; stale stamps and a single far one are rejected; a
+    # stream that goes on beyond the gap is a fault; a reset clears it
+    feed.send(base + 5, 0.0, 0.0)                          # 3 samples missing
     assert feed.wait_status(lambda s: s.missed_samples == 3)
-    feed.send(base + 14, 0.0, 0.0, wait=False)             # 6 missing > 5
+    feed.send(base + 5, 0.0, 0.0, wait=False)              # duplicate
+    feed.send(base + 4, 0.0, 0.0, wait=False)              # out of order
+    feed.send(base + 10**6, 0.0, 0.0, wait=False)          # 1000 s ahead: a corrupt stamp
+    feed.send(base + 6, 0.0, 0.0)
+    assert feed.wait_status(lambda s: s.rejected_inputs >= 6 and s.fault_flags == 0)
+    feed.send(base + 13, 0.0, 0.0, wait=False)             # 6 missing > 5 ...
+    feed.send(base + 14, 0.0, 0.0, wait=False)             # ... and the stream goes on
     assert feed.wait_status(lambda s: s.fault_flags & HilStatus.FAULT_STAMP_GAP)
     assert not feed.status[-1].running and T0 + (base + 14) * STEP not in feed.states
     call(ros_node, ResetState, '/wt1/dynamics/reset', ResetState.Request())
     feed.send(base + 20, 0.0, 0.0)
-    feed.send(base + 19, 0.0, 0.0, wait=False)             # a stamp from the past
-    assert feed.wait_status(lambda s: s.fault_flags & HilStatus.FAULT_STAMP_PAST)
     assert launcher.processes[0].alive()
 
 
@@ -129,6 +136,7 @@ def test_robot_command_clamps_to_the_workspace(launcher, ros_node):
         last = list(commands[-1].position) if commands else [0.0, 0.0]  # an ideal robot
         measured = JointState(name=names, position=last, velocity=[0.0, 0.0])
         state = JointState(name=names, position=[x, 0.0], velocity=[0.0, 0.0])
+        state.header.frame_id = 'wt1_platform'
         for msg in (measured, state):
             set_stamp(msg.header.stamp, T0 + k * STEP)
         rig.publish(measured)
@@ -146,19 +154,3 @@ def test_robot_command_clamps_to_the_workspace(launcher, ros_node):
     stamps = [stamp_to_ns(c.header.stamp) for c in commands]
     assert stamps == sorted(set(stamps)), 'one command per sample, in order'
 
-
-@pytest.mark.parametrize('executable, params, names', [
-    ('dynamics', {'mode': 'sideways', 'max_gap_samples': 0}, ['mode', 'max_gap_samples']),
-    ('robot_command', {'surge_max': -1.0}, ['surge_max']),
-    ('rig_sim', {'robot.surge.bandwidth_hz': -3.0}, ['robot.surge.bandwidth_hz']),
-    ('dynamics', {'floater_file': '/nonexistent/floater.yaml'}, ['floater_file', 'calibrate']),
-])
-def test_invalid_configuration_stops_the_node_naming_it(launcher, ros_node, executable, params,
-                                                       names):
-    proc = launcher.start(executable, namespace='/wt1', params=params)
-    assert spin_until(ros_node, lambda: not proc.alive(), 20.0)
-    assert proc.returncode == 2
-    log = proc.log_text()
-    assert '[FATAL]' in log and 'Traceback' not in log
-    for name in names:
-        assert name in log

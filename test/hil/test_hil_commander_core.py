@@ -68,12 +68,33 @@ def test_limits_clamp_and_count():
     assert max(acc) <= 10.0 + 1e-6
 
 
-def test_non_finite_target_never_propagates():
+def test_bad_platform_states_are_rejected_and_the_watchdog_answers_for_them():
+    """Non-finite, implausible (beyond 4x the workspace or speed limit) and stale- or far-stamped
+    platform states are rejected and counted; the samples they leave unanswered are answered by
+    the watchdog path once the platform state is stale (0.1 s): hold, then ramp to neutral."""
     c = make(engage_time=0.01)
     drive(c, 5, lambda k: ((0.0, 0.0), (0.0, 0.0)))
     c.arm()
-    out = drive(c, 50, lambda k: ((math.nan, math.inf), (math.nan, 0.0)), start=5)
-    assert all(math.isfinite(v) for p, vel in out for v in (*p, *vel))
+    drive(c, 20, lambda k: ((0.01, 0.0), (0.0, 0.0)), start=5)
+    held = list(c._pos)
+    bad = [((math.nan, 0.0), (0.0, 0.0)), ((0.0, math.inf), (0.0, 0.0)),
+           ((1.01, 0.0), (0.0, 0.0)), ((0.0, 0.0), (0.0, 8.01))]   # 4 x 0.25 m, 4 x 2 rad/s
+    out, rejected = [], c.rejected_inputs
+    for k in range(25, 400):
+        a = c.on_measured(k * STEP, c._pos)
+        b = c.on_platform(k * STEP, *bad[k % len(bad)])
+        assert b is None
+        assert c.on_platform(10 * STEP, (0.0, 0.0), (0.0, 0.0)) is None   # stale stamp
+        far = (10**6 + 50 * k) * STEP   # far ahead, and no stream: 50 ms apart
+        assert c.on_platform(far, (0.0, 0.0), (0.0, 0.0)) is None
+        out.append((k, a))
+    assert c.rejected_inputs - rejected == 3 * 375
+    answered = [(k, a) for k, a in out if a is not None]
+    assert answered[0][0] == 25 + 100, 'unanswered until the watchdog: no set-point from junk'
+    assert all(math.isfinite(v) for _, (p, vel) in answered for v in (*p, *vel))
+    first = answered[0][1][0]  # goes on from the last set-point: no jump (<= speed x dt)
+    assert abs(first[0] - held[0]) <= 0.5e-3 + 1e-12 and abs(first[1] - held[1]) <= 2e-3 + 1e-12
+    assert c.state == cmd.RAMPING and c.watchdog_trips == 1
 
 
 def test_watchdog_holds_then_ramps_to_neutral_within_5_s():

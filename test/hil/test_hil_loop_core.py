@@ -48,7 +48,7 @@ def test_static_equilibrium_is_at_rest_and_at_the_spec_offsets(model):
     assert abs(out[2]) < 1e-9 and abs(out[3]) < 1e-9
 
 
-def test_gap_advances_missed_steps_and_large_gap_or_past_stamp_faults(model):
+def test_gap_advances_missed_steps_stale_or_single_far_stamps_are_rejected_a_jump_faults(model):
     a = hil_loop.HilLoop(model, max_gap_steps=5)
     b = hil_loop.HilLoop(model, max_gap_steps=5)
     for loop in (a, b):
@@ -60,13 +60,17 @@ def test_gap_advances_missed_steps_and_large_gap_or_past_stamp_faults(model):
     assert out_b == pytest.approx(out_a, rel=1e-12)
     assert b.missed_samples == 2 and b.steps == a.steps == 4
     assert b.on_sample(T0 + 3 * STEP_NS, 0.0, 0.0) is None and b.rejected_samples == 1
-    assert b.on_sample(T0 + 2 * STEP_NS, 0.0, 0.0) is None
-    assert b.fault_flags & hil_loop.FAULT_STAMP_PAST
-    assert b.on_sample(T0 + 4 * STEP_NS, 0.0, 0.0) is None, 'a fault stops the loop'
-    b.reset((0.0, 0.0, 0.0, 0.0))
-    assert b.on_sample(T0 + 10 * STEP_NS, 0.0, 0.0) is not None
-    assert b.on_sample(T0 + 17 * STEP_NS, 0.0, 0.0) is None  # gap of 6 > 5
+    assert b.on_sample(T0 + 2 * STEP_NS, 0.0, 0.0) is None and b.rejected_samples == 2
+    assert b.on_sample(T0 + 10**15, 0.0, 0.0) is None and b.rejected_samples == 3  # one far stamp
+    assert not b.fault_flags and b.steps == 4, 'stale or single far stamps leave the loop alone'
+    assert b.on_sample(T0 + 4 * STEP_NS, 0.0, 0.0) is not None
+    # the stream goes on 7 samples on (gap of 6 > 5): a rig on a new clock, a fault
+    assert b.on_sample(T0 + 11 * STEP_NS, 0.0, 0.0) is None
+    assert b.on_sample(T0 + 12 * STEP_NS, 0.0, 0.0) is None
     assert b.fault_flags & hil_loop.FAULT_STAMP_GAP
+    assert b.on_sample(T0 + 13 * STEP_NS, 0.0, 0.0) is None, 'a fault stops the loop'
+    b.reset((0.0, 0.0, 0.0, 0.0))
+    assert b.on_sample(T0 + 20 * STEP_NS, 0.0, 0.0) is not None, 'reset: any stamp restarts'
 
 
 def test_open_loop_ignores_and_closed_loop_applies_the_aero_load(model):

@@ -16,11 +16,6 @@ pytestmark = pytest.mark.graph
 STOP_BOUND_S = 5.0
 
 
-@pytest.fixture(scope='module')
-def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp('identification_cache')
-
-
 @pytest.mark.parametrize('layout, signum', [('per_node', signal.SIGINT),
                                             ('per_turbine', signal.SIGTERM)])
 def test_a_signal_to_the_runner_stops_the_graph_and_finalises_the_bag(tmp_path, cache, layout,

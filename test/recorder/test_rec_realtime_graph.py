@@ -14,9 +14,9 @@ RECORD_S = 30.0
 MIN_FRACTION = 0.999
 
 
-def test_bags_of_a_real_time_run_hold_every_1khz_topic(tmp_path):
+def test_bags_of_a_real_time_run_hold_every_1khz_topic(tmp_path, cache):
     result = graph_bench.run_graph('waitset', 'per_turbine', RECORD_S, tmp_path / 'run',
-                                   str(tmp_path / 'cache'))
+                                   str(cache))
     assert result['scenario_completed'], result.get('failure')
     for prefix in ('wt1', 'wt2'):
         metrics = result[prefix]

@@ -12,12 +12,18 @@ set-point onto the live platform state over ``engage_time``), ``armed`` (follow 
 latched until ``reset_estop``). A watchdog or tracking fault ramps to neutral and disarms: the
 loop resumes only after an explicit ``arm``, which engages without a jump. Every set-point
 passes the workspace, speed and acceleration limits of :class:`AxisLimits`; clamps are counted.
+Inputs are checked first and rejected (counted in ``rejected_inputs``) when implausible (a
+position beyond ``input_bound_factor`` times the workspace bound, a platform velocity beyond that
+factor times the speed limit) or when their stamp is stale or far ahead
+(:class:`~fowt_hil_dynamics.stamps.StampGate`, one per input stream).
 Model scale SI: surge in m, pitch in rad.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
+
+from .stamps import StampGate
 
 DISARMED, ENGAGING, ARMED, RAMPING, ESTOP = 'disarmed', 'engaging', 'armed', 'ramping', 'estop'
 _BRAKING = 0.8
@@ -53,9 +59,11 @@ class RobotCommander:
     def __init__(self, limits: tuple[AxisLimits, AxisLimits], dt: float = 1e-3,
                  engage_time: float = 2.0, ramp_time: float = 3.0,
                  watchdog_timeout: float = 0.1, tracking_bound=(0.02, 0.03),
-                 tracking_samples: int = 50):
-        if not (dt > 0 and engage_time > 0 and ramp_time > 0 and watchdog_timeout > 0):
-            raise ValueError('dt, engage_time, ramp_time and watchdog_timeout must be > 0')
+                 tracking_samples: int = 50, input_bound_factor: float = 4.0):
+        if not (dt > 0 and engage_time > 0 and ramp_time > 0 and watchdog_timeout > 0
+                and input_bound_factor >= 1):
+            raise ValueError('dt, engage_time, ramp_time and watchdog_timeout must be > 0 and '
+                             'input_bound_factor >= 1')
         self.limits = limits
         self.dt = float(dt)
         self.engage_time = float(engage_time)
@@ -69,6 +77,11 @@ class RobotCommander:
         self.watchdog_trips = 0
         self.tracking_faults = 0
         self.max_tracking_error = [0.0, 0.0]
+        self.rejected_inputs = 0
+        self._position_bound = [input_bound_factor * max(-lim.lower, lim.upper) for lim in limits]
+        self._speed_bound = [input_bound_factor * lim.speed for lim in limits]
+        self._platform_gate = StampGate()
+        self._measured_gate = StampGate()
         self._pos: list[float] | None = None      # last set-point
         self._vel = [0.0, 0.0]
         self._last_answered: int | None = None
@@ -120,15 +133,33 @@ class RobotCommander:
         self._transition_from = list(self._pos) if self._pos is not None else [0.0, 0.0]
 
     # --- the 1 kHz path ------------------------------------------------------------------------
+    def _plausible(self, values, bounds) -> bool:
+        if all(abs(v) <= b for v, b in zip(values, bounds, strict=True)):  # NaN fails too
+            return True
+        self.rejected_inputs += 1
+        return False
+
+    def _in_order(self, gate: StampGate, stamp: int) -> bool:
+        if gate.check(stamp):
+            return True
+        self.rejected_inputs += 1
+        return False
+
     def on_platform(self, stamp: int, q, qd):
         """Platform state answering sample ``stamp``: the set-point ``(pos, vel)`` or None
-        (stamp already answered)."""
+        (rejected, or stamp already answered)."""
+        if not (self._plausible(q, self._position_bound) and self._plausible(qd, self._speed_bound)
+                and self._in_order(self._platform_gate, stamp)):
+            return None
         self._last_platform = stamp
         return self._answer(stamp, q, qd)
 
     def on_measured(self, stamp: int, q_a):
         """Measured robot position of sample ``stamp``: tracks the error; returns a set-point
-        only when platform states are stale (watchdog path), else None."""
+        only when platform states are stale (watchdog path), else None (also when rejected)."""
+        if not (self._plausible(q_a, self._position_bound)
+                and self._in_order(self._measured_gate, stamp)):
+            return None
         self._last_measured = stamp
         if self._pos is None:
             self._pos = [float(q_a[0]), float(q_a[1])]  # start from where the robot is

@@ -3,15 +3,19 @@
 Subscribes ``aero/wrench`` (F_wt,n from the force estimator, frame ``wtN_platform``, one per rig
 sample) and ``wave/wrench`` (F_wave, each message holding from its stamp on); publishes
 ``platform/joint_states`` (model-scale q_s, q_s' for the robot, carrying the sample's stamp) and
-``hil/status`` at 10 Hz. Services: ``~/set_mode`` (open/closed loop at run time) and ``~/reset``
-(a given state or the static equilibrium under a given force). The core is
-:class:`fowt_hil_dynamics.hil_loop.HilLoop`.
+``hil/status`` at 10 Hz. An invalid aero wrench (non-finite, implausible, wrong frame) is rejected
+without using up its stamp; stamps go through the loop's order check; a wave entry in the past
+of the loop or too far ahead is rejected; ``sample_timeout`` (wall) without a sample flags
+``FAULT_WATCHDOG`` on the status until samples come back. Services: ``~/set_mode`` (open/closed
+loop at run time) and ``~/reset`` (a given state or the static equilibrium under a given
+force). The core is :class:`fowt_hil_dynamics.hil_loop.HilLoop`.
 """
 from __future__ import annotations
 
 import math
 import sys
 import threading
+import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
@@ -57,6 +61,10 @@ PARAMS = [
               max=90.0),
     NodeParam('max_abs_surge_rate', 10.0, 'm/s, FULL scale plausibility bound', min=0.0),
     NodeParam('max_abs_pitch_rate_deg', 10.0, 'deg/s, FULL scale plausibility bound', min=0.0),
+    NodeParam('max_wave_lead', 60.0, 's, model scale: wave entries stamped further ahead of the '
+              'loop are rejected', min=0.001, max=3600.0),
+    NodeParam('sample_timeout', 1.0, 's (wall) without an aero sample after which the status '
+              'reports the input silent (FAULT_WATCHDOG)', min=0.01, max=600.0),
     NodeParam('status_rate', 10.0, 'Hz, rate of hil/status', min=0.1, max=100.0),
 ]
 
@@ -79,9 +87,13 @@ class DynamicsNode(Node):
         self.loop.set_mode(hil_loop.CLOSED_LOOP if p['mode'] == 'closed_loop'
                            else hil_loop.OPEN_LOOP)
         self._limits = (p['max_aero_force'], p['max_aero_moment'])
+        self._wave_lead_ns = round(p['max_wave_lead'] * 1e9)
+        self._sample_timeout_ns = round(p['sample_timeout'] * 1e9)
         self._lock = threading.Lock()
-        self.rejected_inputs = 0
+        self.rejected_inputs = 0   # aero wrenches (the loop counts those rejected for the stamp)
+        self.wave_rejected = 0
         self._last_stamp_ns = 0
+        self._last_sample_wall: int | None = None  # monotonic ns of the last state produced
         self._logged_faults = 0
 
         self._joint_names = list(names.joint_names(self.prefix))
@@ -104,23 +116,20 @@ class DynamicsNode(Node):
     # --- 1 kHz path (sample loop thread) -------------------------------------------------------
     def _valid(self, msg: WrenchStamped) -> bool:
         f, t = msg.wrench.force.x, msg.wrench.torque.y
-        if msg.header.frame_id != self.frame or not (
-                abs(f) <= self._limits[0] and abs(t) <= self._limits[1]):  # NaN fails too
-            self.rejected_inputs += 1
-            return False
-        return True
+        return msg.header.frame_id == self.frame and (
+            abs(f) <= self._limits[0] and abs(t) <= self._limits[1])  # NaN fails too
 
     def _on_aero(self, msg: WrenchStamped) -> None:
+        if not self._valid(msg):  # its stamp stays free for the genuine sample
+            self.rejected_inputs += 1
+            return
         stamp = stamp_to_ns(msg.header.stamp)
-        if self._valid(msg):
-            fx, my = msg.wrench.force.x, msg.wrench.torque.y
-        else:  # the sample still exists: step with the wave force only, counted as rejected
-            fx = my = 0.0
         with self._lock:
-            state = self.loop.on_sample(stamp, fx, my)
+            state = self.loop.on_sample(stamp, msg.wrench.force.x, msg.wrench.torque.y)
         if state is None:
             return
         self._last_stamp_ns = stamp
+        self._last_sample_wall = time.monotonic_ns()
         out = JointState()  # a new message per sample: publish() hands it over
         set_stamp(out.header.stamp, stamp)
         out.header.frame_id = self.frame
@@ -130,11 +139,15 @@ class DynamicsNode(Node):
         self._state_pub.publish(out)
 
     def _on_wave(self, msg: WrenchStamped) -> None:
-        if not self._valid(msg):
-            return
+        stamp = stamp_to_ns(msg.header.stamp)
         with self._lock:
-            self.loop.wave.add(stamp_to_ns(msg.header.stamp), msg.wrench.force.x,
-                               msg.wrench.torque.y)
+            now = self.loop.last_stamp
+            # an entry in the past would rewrite history; far ahead, it is far from the rig's clock
+            if not self._valid(msg) or (
+                    now is not None and not (now < stamp <= now + self._wave_lead_ns)):
+                self.wave_rejected += 1
+                return
+            self.loop.wave.add(stamp, msg.wrench.force.x, msg.wrench.torque.y)
 
     # --- services and status (executor thread) -------------------------------------------------
     def _on_set_mode(self, request, response):
@@ -173,35 +186,52 @@ class DynamicsNode(Node):
         self.get_logger().info(response.message)
         return response
 
+    def _faults(self) -> tuple[int, str]:
+        """The loop's latched faults, plus the watchdog while the aero input is silent."""
+        loop = self.loop
+        flags, text = loop.fault_flags, loop.fault_text
+        last = self._last_sample_wall
+        if not flags and last is not None:
+            silent = time.monotonic_ns() - last
+            if silent > self._sample_timeout_ns:
+                flags |= hil_loop.FAULT_WATCHDOG
+                text = (f'no aero sample for {silent * 1e-9:.1f} s: is the rig and the force '
+                        f'estimator running?')
+        return flags, text
+
     def _publish_status(self) -> None:
         loop = self.loop
-        if loop.fault_flags != self._logged_faults:
-            self._logged_faults = loop.fault_flags
-            if loop.fault_flags:
-                self.get_logger().error(f'fault: {loop.fault_text}; no platform states until '
-                                        f'~/reset')
+        flags, text = self._faults()
+        if flags != self._logged_faults:
+            self._logged_faults = flags
+            if flags & ~hil_loop.FAULT_WATCHDOG:
+                self.get_logger().error(f'fault: {text}; no platform states until ~/reset')
+            elif flags:
+                self.get_logger().error(text)
         msg = HilStatus()
         set_stamp(msg.header.stamp, self._last_stamp_ns)
         msg.header.frame_id = self.frame
         msg.mode = loop.mode
-        msg.running = not loop.fault_flags
+        msg.running = not flags
         msg.steps = loop.steps
         msg.missed_samples = loop.missed_samples
-        msg.rejected_inputs = self.rejected_inputs + loop.rejected_samples
+        msg.rejected_inputs = self.rejected_inputs + loop.rejected_samples + self.wave_rejected
         msg.model_time = loop.model_time
-        msg.fault_flags = loop.fault_flags
-        msg.fault_text = loop.fault_text
+        msg.fault_flags = flags
+        msg.fault_text = text
         self._status_pub.publish(msg)
 
     def _diagnose(self):
         loop = self.loop
-        level = DiagnosticStatus.ERROR if loop.fault_flags else DiagnosticStatus.OK
-        text = loop.fault_text or hil_loop.MODE_NAMES[loop.mode]
+        flags, text = self._faults()
+        level = DiagnosticStatus.ERROR if flags else DiagnosticStatus.OK
+        text = text or hil_loop.MODE_NAMES[loop.mode]
         return level, text, {
             'mode': hil_loop.MODE_NAMES[loop.mode], 'steps': loop.steps,
             'missed_samples': loop.missed_samples,
-            'rejected_inputs': self.rejected_inputs + loop.rejected_samples,
-            'fault_flags': loop.fault_flags, 'model_time_s': f'{loop.model_time:.3f}'}
+            'rejected_inputs': self.rejected_inputs + loop.rejected_samples + self.wave_rejected,
+            'wave_rejected': self.wave_rejected,
+            'fault_flags': flags, 'model_time_s': f'{loop.model_time:.3f}'}
 
 
 def main(args=None) -> int:

@@ -177,9 +177,10 @@ class FarmRun:
         self._t_start = time.monotonic()
 
     # --- processes -----------------------------------------------------------------------------
-    def _start(self, tag: str, argv: list[str]) -> process.ManagedProcess:
-        managed = process.ManagedProcess(tag, argv, self.out / 'logs' / f'{tag}.log').start()
-        self.procs.append(managed)
+    def _start(self, tag: str, argv: list[str], env: dict | None = None) -> process.ManagedProcess:
+        managed = process.ManagedProcess(tag, argv, self.out / 'logs' / f'{tag}.log',
+                                         env=None if env is None else {**os.environ, **env})
+        self.procs.append(managed.start())
         return managed
 
     def _params_file(self, prefix: str) -> Path:
@@ -210,6 +211,36 @@ class FarmRun:
         else:
             for node in nodes:
                 self._start(f'{prefix}_{node}', [process.resolve_executable(node), *ros])
+
+    def restart_node(self, prefix: str, node: str, timeout: float = 30.0) -> None:
+        """Start a node of ``per_node`` again after its process died (its log goes on), and wait
+        until its diagnostics arrive: discovery on a busy machine takes seconds, and a service
+        request sent before the node has matched the runner's endpoints gets no answer. A process
+        killed by SIGKILL leaves Fast DDS shared-memory ports behind that the others would go on
+        writing into if the new participant took the same port: the new one talks UDP only."""
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        from .rosutil import STATUS_QOS
+        if self.layout != 'per_node':
+            raise RuntimeError('restart_node needs the per_node layout')
+        heard = []
+        sub = self.node.create_subscription(
+            DiagnosticArray, names.DIAGNOSTICS,
+            lambda m: heard.extend(s for s in m.status if s.name == f'{prefix}/{node}'),
+            STATUS_QOS)
+        ros = process.ros_args(namespace=f'/{prefix}', params_file=self._params_file(prefix))
+        self._start(f'{prefix}_{node}', [process.resolve_executable(node), *ros],
+                    env={'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'})
+        try:
+            deadline = time.monotonic() + timeout
+            while not heard:
+                self._check_alive()
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f'/{prefix}/{node} restarted but not heard within '
+                                       f'{timeout:.0f} s')
+                self._spin(0.1)
+        finally:
+            self.node.destroy_subscription(sub)
 
     def wait_for_nodes(self, expected: list[tuple[str, str]], timeout: float = 30.0) -> None:
         deadline = time.monotonic() + timeout
@@ -392,9 +423,14 @@ class FarmRun:
         return results
 
     def run(self) -> int:
-        from std_srvs.srv import SetBool, Trigger
+        self.start_graph()
+        for phase in self.scenario['phases']:
+            self.run_phase(phase)
+        return 0
 
-        from fowt_hil_msgs.srv import ResetState, SetMode
+    def start_graph(self) -> None:
+        """Everything before the phases: recorder, identification, the graph, the tare."""
+        from std_srvs.srv import Trigger
         sc = self.scenario
         self.out.mkdir(parents=True, exist_ok=True)
         (self.out / 'logs').mkdir(exist_ok=True)
@@ -434,14 +470,16 @@ class FarmRun:
         for prefix in self.prefixes:
             self.call(Trigger, f'/{prefix}/force_estimator/tare', timeout=60.0)
         self.log('[farm] load cells tared at neutral in still air')
-        model = load_floater()
-        for phase in sc['phases']:
-            self.log(f'[farm] phase {phase["name"]} ({phase["kind"]})')
-            if phase['kind'] == 'decay':
-                self._decay_phase(phase, model, SetMode, ResetState, SetBool, Trigger)
-            else:
-                self._wind_phase(phase, SetMode, ResetState, SetBool)
-        return 0
+
+    def run_phase(self, phase: dict) -> None:
+        from std_srvs.srv import SetBool, Trigger
+
+        from fowt_hil_msgs.srv import ResetState, SetMode
+        self.log(f'[farm] phase {phase["name"]} ({phase["kind"]})')
+        if phase['kind'] == 'decay':
+            self._decay_phase(phase, load_floater(), SetMode, ResetState, SetBool, Trigger)
+        else:
+            self._wind_phase(phase, SetMode, ResetState, SetBool)
 
     def _start_wind(self) -> None:
         """Start the wind tunnel's flow (wake_sim) once, after the tare in still air."""

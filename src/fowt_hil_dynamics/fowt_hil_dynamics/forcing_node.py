@@ -53,7 +53,8 @@ class ForcingNode(Node):
         try:
             model = load_floater(p['floater_file'] or None)
         except (OSError, ValueError) as exc:
-            raise ConfigurationError(f'parameter floater_file: {exc}') from None
+            raise ConfigurationError(f'parameter floater_file: {exc}; re-create it with '
+                                     f'`python -m fowt_hil_dynamics.calibrate`') from None
         self.source = DecayStep(model, p['step_force']) if p['mode'] == 'decay' else None
         self._lead_ns = round(p['lead_time'] / p['sample_period']) * round(p['sample_period'] * 1e9)
         self._rig_now: int | None = None

@@ -94,7 +94,7 @@ def load_geometry(path: str | Path | None = None) -> RigGeometry:
     source = Path(path) if path else Path(str(DEFAULT_GEOMETRY_FILE))
     try:
         data = yaml.safe_load(source.read_text())
-    except OSError as exc:
+    except (OSError, yaml.YAMLError) as exc:
         raise ValueError(f'cannot read geometry file {source}: {exc}') from exc
     if not isinstance(data, dict):
         raise ValueError(f'{source}: not a YAML mapping')

@@ -118,9 +118,10 @@ class _BenchRun(farm.FarmRun):
             self.probe.snapshot('start')
 
 
-def bench_scenario(dispatch: str, duration: float, workdir: Path) -> dict:
+def bench_scenario(dispatch: str, duration: float, workdir: Path, timing: bool = True) -> dict:
     """The steady-wind scenario in real time, recorded for ``duration`` model seconds, every
-    node with ``dispatch``, the rigs writing their timing logs into ``workdir``."""
+    node with ``dispatch``, the rigs writing their timing logs into ``workdir`` (``timing``;
+    the log grows by 24 bytes a sample in the rig's memory)."""
     scenario = farm.load_scenario('steady_wind')
     scenario['clock'] = 'realtime'
     scenario['description'] = f'benchmark ({dispatch} dispatch): ' + scenario['description']
@@ -130,15 +131,19 @@ def bench_scenario(dispatch: str, duration: float, workdir: Path) -> dict:
         scenario['nodes'].setdefault(node, {})['dispatch'] = dispatch
     for node in ('wake_sim', 'recorder'):
         scenario['global_nodes'].setdefault(node, {})['dispatch'] = dispatch
-    for index in scenario['turbines']:
-        prefix = names.turbine_prefix(index)
-        rig = scenario['turbine_nodes'].setdefault(prefix, {}).setdefault('rig_sim', {})
-        rig['timing_log'] = str(workdir / f'timing_{prefix}.npz')
+    if timing:
+        for index in scenario['turbines']:
+            prefix = names.turbine_prefix(index)
+            rig = scenario['turbine_nodes'].setdefault(prefix, {}).setdefault('rig_sim', {})
+            rig['timing_log'] = str(workdir / f'timing_{prefix}.npz')
     return scenario
 
 
-def _bag_stamps(bag: Path, topics: list[str]) -> dict[str, np.ndarray]:
-    """Header stamps (ns) per topic of the MCAP files of a run's bags, read from the CDR bytes."""
+def _bag_stamps(bag: Path, topics: list[str],
+                ends: dict | None = None) -> dict[str, np.ndarray]:
+    """Header stamps (ns) per topic of the MCAP files of a run's bags, read from the CDR bytes.
+    ``ends``, when given, receives per topic ``[message type, first CDR bytes, last CDR bytes]``
+    in log-time order."""
     from mcap.reader import make_reader
 
     from .analysis.data import bag_set
@@ -146,8 +151,11 @@ def _bag_stamps(bag: Path, topics: list[str]) -> dict[str, np.ndarray]:
     stamps: dict[str, list[int]] = {t: [] for t in topics}
     for path in (p for b in bag_set(bag) for p in b.glob('*.mcap')):
         with path.open('rb') as handle:
-            for _, channel, message in make_reader(handle).iter_messages(topics=topics):
+            for schema, channel, message in make_reader(handle).iter_messages(topics=topics):
                 stamps[channel.topic].append(cdr_stamp_ns(message.data))
+                if ends is not None:
+                    ends.setdefault(channel.topic, [schema.name, message.data, None])
+                    ends[channel.topic][2] = message.data
     return {t: np.asarray(v, dtype=np.int64) for t, v in stamps.items()}
 
 
@@ -175,6 +183,18 @@ def loop_metrics(timing: dict, k0: int, k1: int) -> dict:
             'late_publish_fraction': float(((published - due) > timing['dt_ns']).mean())}
 
 
+def execute(run: _BenchRun, label: str) -> None:
+    """Run and finish ``run``; raise when it failed before its whole graph was up."""
+    code = 1
+    try:
+        code = run.run()
+    finally:
+        code = run.finish(code)
+    if code != 0 or 'start' not in run.probe.samples:
+        raise RuntimeError(f'{label} run failed before its graph was up (exit {code}): '
+                           f'{run.failure or ""}; logs in {run.out}')
+
+
 def run_graph(dispatch: str, layout: str, duration: float, workdir: Path,
               cache_dir: str | None, log=print) -> dict:
     """One real-time farm run; the metrics of both turbines, CPU and RSS."""
@@ -182,14 +202,7 @@ def run_graph(dispatch: str, layout: str, duration: float, workdir: Path,
     scenario = bench_scenario(dispatch, duration, workdir)
     run = _BenchRun(scenario, workdir / 'run', layout, cache_dir, record=True, analyse=False,
                     log=log)
-    code = 1
-    try:
-        code = run.run()
-    finally:
-        code = run.finish(code)
-    if code != 0 or 'start' not in run.probe.samples:
-        raise RuntimeError(f'{dispatch} run failed before its graph was up (exit {code}): '
-                           f'{run.failure or ""}; logs in {workdir / "run"}')
+    execute(run, dispatch)
     result: dict = run.probe.usage()
     result['scenario_completed'] = run.failure is None
     if run.failure:

@@ -7,9 +7,10 @@ set-point answering sample k. Stamps, not arrival times, drive the model:
 
 - a gap of up to ``max_gap_steps`` samples advances the missed steps under the last held force
   and counts them (``missed_samples``);
-- a larger gap, or a stamp earlier than the last one, is a fault: the loop stops producing
-  states until :meth:`reset`;
-- a repeated stamp is rejected and counted.
+- a repeated or earlier stamp, or a single one beyond that gap, is rejected and counted
+  (:class:`~fowt_hil_dynamics.stamps.StampGate`: one corrupt stamp never moves the loop);
+- a stream that goes on beyond the gap (a rig restarted on a new clock) is a fault: the loop
+  stops producing states until :meth:`reset`.
 
 Inputs and outputs are MODEL scale (what the topics carry); the floater model inside is full
 scale, converted through :mod:`fowt_hil_dynamics.scaling`.
@@ -22,14 +23,16 @@ import math
 from . import scaling
 from .integrator import MODEL_SCALE_STEP, LinearZohIntegrator
 from .model import FloaterModel
+from .stamps import StampGate
 
 OPEN_LOOP = 0
 CLOSED_LOOP = 1
 MODE_NAMES = {OPEN_LOOP: 'open_loop', CLOSED_LOOP: 'closed_loop'}
 
 FAULT_STAMP_GAP = 1
-FAULT_STAMP_PAST = 2
 FAULT_DIVERGENCE = 4
+FAULT_WATCHDOG = 16
+"""Bits of ``HilStatus.fault_flags`` (the watchdog is the node's: no sample for a while)."""
 
 _STEP_NS = round(MODEL_SCALE_STEP * 1e9)
 
@@ -85,9 +88,9 @@ class HilLoop:
         self.mode = OPEN_LOOP
         self.wave = WaveSchedule()
         self.missed_samples = 0
-        self.rejected_samples = 0
         self.fault_flags = 0
         self.fault_text = ''
+        self.gate = StampGate((self.max_gap_steps + 1) * _STEP_NS)
         self._last_stamp: int | None = None
         self._held = (0.0, 0.0)
         self.reset((0.0, 0.0, 0.0, 0.0))
@@ -97,6 +100,7 @@ class HilLoop:
         """Full-scale state ``[x, beta, x', beta']``; clears faults; the next sample starts the
         clock."""
         self.integrator.reset(state_full)
+        self.gate.reset()
         self._last_stamp = None
         self._held = (0.0, 0.0)
         self.fault_flags = 0
@@ -119,16 +123,11 @@ class HilLoop:
         ``(x, beta, x', beta')`` at ``t_k + dt``, or None when faulted or rejected."""
         if self.fault_flags:
             return None
+        if not self.gate.check(stamp_ns):
+            return None
         last = self._last_stamp
         if last is not None:
-            gap = stamp_ns - last
-            if gap <= 0:
-                if gap == 0:
-                    self.rejected_samples += 1
-                    return None
-                return self._fault(FAULT_STAMP_PAST, f'stamp {stamp_ns} ns is {-gap} ns before '
-                                                     f'the last one integrated')
-            steps = round(gap / _STEP_NS)
+            steps = round((stamp_ns - last) / _STEP_NS)
             if steps > self.max_gap_steps + 1:
                 return self._fault(FAULT_STAMP_GAP, f'gap of {steps - 1} samples before stamp '
                                                     f'{stamp_ns} ns exceeds {self.max_gap_steps}')
@@ -155,6 +154,16 @@ class HilLoop:
         return None
 
     # --- bookkeeping ---------------------------------------------------------------------------
+    @property
+    def rejected_samples(self) -> int:
+        """Samples rejected for their stamp (repeated, earlier, or a single one far ahead)."""
+        return self.gate.rejected_total
+
+    @property
+    def last_stamp(self) -> int | None:
+        """Stamp (ns) of the last sample integrated since the reset, or None."""
+        return self._last_stamp
+
     @property
     def steps(self) -> int:
         return self.integrator.step_count

@@ -70,6 +70,15 @@ PARAMS = [
 ]
 
 
+def _regex(p: dict, name: str) -> re.Pattern:
+    """The compiled regular expression of parameter ``name``; a ConfigurationError naming it."""
+    try:
+        return re.compile(p[name])
+    except re.error as exc:
+        raise ConfigurationError(f'node recorder: parameter {name} = {p[name]!r} is not a '
+                                 f'regular expression: {exc}') from None
+
+
 def _message_class(msgtype: str):
     package, kind, name = msgtype.split('/')
     return getattr(importlib.import_module(f'{package}.{kind}'), name)
@@ -151,12 +160,8 @@ class RecorderNode(Node):
         if not p['output']:
             raise ConfigurationError('node recorder: parameter output is required '
                                      '(-p output:=DIR/bag)')
-        try:
-            self._include = re.compile(p['include_regex'])
-            self._exclude = re.compile(p['exclude_regex']) if p['exclude_regex'] else None
-        except re.error as exc:
-            raise ConfigurationError(
-                f'node recorder: invalid topic regular expression: {exc}') from None
+        self._include = _regex(p, 'include_regex')
+        self._exclude = _regex(p, 'exclude_regex') if p['exclude_regex'] else None
         self.bag_dir = Path(p['output']).expanduser().resolve()
         try:
             writer = bagio.ChunkedBagWriter(self.bag_dir, flush_period=p['flush_period'])

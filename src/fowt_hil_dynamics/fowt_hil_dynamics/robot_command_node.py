@@ -52,6 +52,9 @@ PARAMS = [
     NodeParam('tracking_bound_pitch', 0.03, 'rad, bound of |q_s - q_a| in pitch', min=0.0),
     NodeParam('tracking_samples', 50, 'consecutive samples beyond the tracking bound that trip '
               'a fault', min=1, max=100000),
+    NodeParam('input_bound_factor', 4.0, 'inputs beyond this factor times the workspace bound '
+              '(positions) or the speed limit (platform velocities) are rejected as implausible',
+              min=1.0, max=1000.0),
     NodeParam('sample_period', 0.001, 's, rig sample period', min=1e-5, max=0.1),
 ]
 
@@ -69,7 +72,7 @@ class RobotCommandNode(Node):
             limits, dt=p['sample_period'], engage_time=p['engage_time'],
             ramp_time=p['ramp_time'], watchdog_timeout=p['watchdog_timeout'],
             tracking_bound=(p['tracking_bound_surge'], p['tracking_bound_pitch']),
-            tracking_samples=p['tracking_samples'])
+            tracking_samples=p['tracking_samples'], input_bound_factor=p['input_bound_factor'])
         self._joints = list(names.joint_names(self.prefix))
         self._lock = threading.Lock()
         self.rejected_inputs = 0
@@ -87,9 +90,10 @@ class RobotCommandNode(Node):
         self.sample_loop.start()
 
     def _joint_values(self, msg: JointState, need_velocity: bool):
-        """(position, velocity) of our two joints, or None (rejected and counted)."""
-        if msg.name != self._joints or len(msg.position) != 2 or (
-                need_velocity and len(msg.velocity) != 2):
+        """(position, velocity) of our two joints, or None (rejected and counted). Platform
+        states (``need_velocity``) must carry the platform frame."""
+        if msg.name != self._joints or len(msg.position) != 2 or (need_velocity and (
+                len(msg.velocity) != 2 or msg.header.frame_id != self._frame)):
             self.rejected_inputs += 1
             return None
         pos = msg.position
@@ -155,7 +159,7 @@ class RobotCommandNode(Node):
             'watchdog_trips': core.watchdog_trips, 'tracking_faults': core.tracking_faults,
             'max_tracking_error_surge_m': f'{core.max_tracking_error[0]:.5f}',
             'max_tracking_error_pitch_rad': f'{core.max_tracking_error[1]:.5f}',
-            'rejected_inputs': self.rejected_inputs}
+            'rejected_inputs': self.rejected_inputs + core.rejected_inputs}
 
 
 def main(args=None) -> int:

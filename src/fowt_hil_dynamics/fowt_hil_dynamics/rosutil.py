@@ -20,6 +20,7 @@ import dataclasses
 import heapq
 import math
 import os
+import re
 import signal
 import struct
 import sys
@@ -656,6 +657,35 @@ class SampleLoop:
             self._loop.detach(self, timeout)
 
 
+def _one_line(text) -> str:
+    """``text`` with its line breaks and runs of blanks folded into single spaces."""
+    return ' '.join(str(text).split())
+
+
+def _ros_arguments_problem(argv: Sequence[str], exc: Exception) -> str:
+    """What rclpy.init refused in ``argv``, in one line: a params file that does not exist or is
+    not valid YAML by name, else rcl's own message without its source locations."""
+    import yaml
+    for i, arg in enumerate(argv[:-1]):
+        if arg != '--params-file':
+            continue
+        path = argv[i + 1]
+        try:
+            with open(path) as handle:
+                yaml.safe_load(handle)
+        except FileNotFoundError:
+            return f'params file {path} does not exist'
+        except OSError as err:
+            return f'params file {path} cannot be read ({err.strerror or err})'
+        except yaml.YAMLError as err:
+            mark = getattr(err, 'problem_mark', None)
+            where = f'line {mark.line + 1}, column {mark.column + 1}: ' if mark else ''
+            problem = getattr(err, 'problem', None) or _one_line(err)
+            return f'params file {path} is not valid YAML ({where}{problem})'
+    text = re.sub(r',? at /\S+:\d+', '', _one_line(exc))
+    return f'invalid ROS arguments: {text}'
+
+
 def run_node(factory: Callable[[], Any], args=None) -> int:
     """Standard ``main`` of one node: :func:`run_nodes` with a single factory."""
     return run_nodes([factory], args)
@@ -668,9 +698,16 @@ def run_nodes(factories: Sequence[Callable[[], Any]], args=None) -> int:
     and then its ``sample_loop`` (if any) stop while the context is still valid, then the nodes
     and the context go down, so no thread ever publishes into a dead context. A
     :class:`ConfigurationError` in a factory is logged as one line naming the problem and gives
-    exit code 2; a dead 1 kHz thread gives exit code 1.
+    exit code 2, as do ROS arguments rclpy refuses (a params file that does not exist or does not
+    parse); a dead 1 kHz thread gives exit code 1.
     """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    argv = list(sys.argv if args is None else args)
+    try:
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except _rclpy.RCLError as exc:
+        sys.stderr.write(f'[FATAL] {os.path.basename(argv[0]) if argv else "node"}: '
+                         f'{_ros_arguments_problem(argv, exc)}\n')
+        return 2
     sys.setswitchinterval(SWITCH_INTERVAL_S)
     stop = threading.Event()
 
@@ -687,7 +724,7 @@ def run_nodes(factories: Sequence[Callable[[], Any]], args=None) -> int:
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
     except ConfigurationError as exc:
-        sys.stderr.write(f'[FATAL] {exc}\n')
+        sys.stderr.write(f'[FATAL] {_one_line(exc)}\n')
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

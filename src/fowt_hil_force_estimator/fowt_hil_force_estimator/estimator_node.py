@@ -8,6 +8,17 @@ processed with the latest ones and counted. Publishes ``aero/wrench`` (frame ``w
 force.x = Fx, torque.y = My) carrying the load-cell stamp. ``~/tare`` (std_srvs/Trigger) takes the
 bias at neutral in still air. Refuses to start without an identification file, naming the command
 that makes one. Core: :class:`fowt_hil_force_estimator.estimator.ForceEstimator`.
+
+Bad input is rejected and counted: a wrong frame, non-finite values, a reading beyond twice the
+load cell's range (no sensor reads that), encoder readings beyond ``max_abs_surge`` or
+``max_abs_pitch``, wrong joint names or lengths, and stamps that are
+stale or far ahead (:class:`~fowt_hil_dynamics.stamps.StampGate`, one per input). A reading at
+or beyond the range on any axis is *saturated*: the load there is unknown, so the configured
+``saturation_reaction`` takes over and is reported on ``/diagnostics``:
+
+- ``stop`` (default): no more aero wrenches (latched until ``~/reset_saturation``), so the
+  dynamics starves and robot_command's watchdog holds and ramps the robot to neutral;
+- ``freeze``: the last estimate before the saturation is held while it lasts.
 """
 from __future__ import annotations
 
@@ -35,6 +46,7 @@ from fowt_hil_dynamics.rosutil import (
     stamp_to_ns,
     turbine_prefix,
 )
+from fowt_hil_dynamics.stamps import StampGate
 
 from .estimator import ForceEstimator, load_cell_arm
 from .identification_file import IDENTIFY_COMMAND, read_identification
@@ -51,8 +63,17 @@ PARAMS = [
               'to check that the identification belongs to it; empty = geometry and filters only'),
     NodeParam('max_wait', 0.02, 's of load-cell stamps to wait for the matching encoder sample',
               min=0.0, max=1.0),
-    NodeParam('max_force', 580.0, 'N, |load-cell force| beyond this is rejected', min=0.0),
-    NodeParam('max_torque', 20.0, 'N m, |load-cell torque| beyond this is rejected', min=0.0),
+    NodeParam('range_force_xy', 580.0, 'N, load-cell range of Fx, Fy (ATI Mini45 SI-580-20)',
+              min=1e-3),
+    NodeParam('range_force_z', 1160.0, 'N, load-cell range of Fz', min=1e-3),
+    NodeParam('range_torque', 20.0, 'N m, load-cell range of Tx, Ty, Tz', min=1e-3),
+    NodeParam('max_abs_surge', 1.0, 'm, encoder surge readings beyond this are rejected',
+              min=1e-3),
+    NodeParam('max_abs_pitch', 1.0, 'rad, encoder pitch readings beyond this are rejected',
+              min=1e-3, max=math.pi),
+    NodeParam('saturation_reaction', 'stop', 'on a saturated reading: stop the aero wrenches '
+              '(robot ramps to neutral) until ~/reset_saturation, or freeze the last estimate',
+              choices=('stop', 'freeze')),
     NodeParam('tare_timeout', 10.0, 's (wall) allowed for the tare window to fill', min=0.1),
     NodeParam('mass_matrix_scale', 1.0, 'verification aid: factor on the identified M_n (1 = as '
               'identified; 0.95 leaves 5 % of the rotor-nacelle inertia uncompensated)',
@@ -85,7 +106,10 @@ class ForceEstimatorNode(Node):
         mismatch = identification.mismatch(config)
         if mismatch:
             self.get_logger().warn(mismatch)
-        self._limits = (p['max_force'], p['max_torque'])
+        self._range = (p['range_force_xy'], p['range_force_xy'], p['range_force_z'],
+                       *(p['range_torque'],) * 3)
+        self._freeze = p['saturation_reaction'] == 'freeze'
+        self._encoder_bound = (p['max_abs_surge'], p['max_abs_pitch'])
         self._max_wait = round(p['max_wait'] * 1e9)
         self._joints = list(names.joint_names(self.prefix))
         self._frame = names.load_cell_frame(self.prefix)
@@ -100,11 +124,18 @@ class ForceEstimatorNode(Node):
         self.encoder_late = 0
         self.rejected = 0
         self.errors = 0
+        self.saturated = 0        # saturated readings
+        self.withheld = 0         # estimates not published: saturation stop latched
+        self.saturation_stop = ''  # the latched stop's reason ('' = none)
+        self._held = (0.0, 0.0)   # last estimate from an unsaturated reading
+        self._wrench_gate = StampGate()
+        self._encoder_gate = StampGate()
 
         self._out_frame = names.platform_frame(self.prefix)
         self.sample_loop = SampleLoop(self)
         self._pub = self.sample_loop.create_publisher(WrenchStamped, names.AERO_WRENCH)
         self.create_service(Trigger, '~/tare', self._on_tare)
+        self.create_service(Trigger, '~/reset_saturation', self._on_reset_saturation)
         self.diagnostics = DiagnosticsReporter(self, 'force_estimator', self._diagnose)
         self.sample_loop.add_subscription(WrenchStamped, names.LOAD_CELL_WRENCH, self._on_wrench)
         self.sample_loop.add_subscription(JointState, names.ROBOT_JOINT_STATES, self._on_joints)
@@ -113,13 +144,14 @@ class ForceEstimatorNode(Node):
 
     # --- 1 kHz path (sample loop thread) -------------------------------------------------------
     def _on_joints(self, msg: JointState) -> None:
+        b = self._encoder_bound
         if msg.name != self._joints or len(msg.position) != 2 or not (
-                math.isfinite(msg.position[0]) and math.isfinite(msg.position[1])):
+                abs(msg.position[0]) <= b[0] and abs(msg.position[1]) <= b[1]):  # NaN fails
             self.rejected += 1
             return
         stamp = stamp_to_ns(msg.header.stamp)
-        if self._encoders and stamp <= self._encoders[-1][0]:
-            self.rejected += 1  # duplicate or out of order
+        if not self._encoder_gate.check(stamp):
+            self.rejected += 1
             return
         self._encoders.append((stamp, msg.position[0], msg.position[1]))
         while self._pending and self._pending[0][0] <= stamp:
@@ -128,16 +160,19 @@ class ForceEstimatorNode(Node):
     def _on_wrench(self, msg: WrenchStamped) -> None:
         f, t = msg.wrench.force, msg.wrench.torque
         wrench = (f.x, f.y, f.z, t.x, t.y, t.z)
-        if msg.header.frame_id != self._frame or not (
-                all(abs(v) <= self._limits[0] for v in wrench[:3])
-                and all(abs(v) <= self._limits[1] for v in wrench[3:])):  # NaN fails too
+        reading = [abs(v) / r for v, r in zip(wrench, self._range, strict=True)]
+        if msg.header.frame_id != self._frame or not all(r <= 2.0 for r in reading):  # and NaN
             self.rejected += 1
             return
         stamp = stamp_to_ns(msg.header.stamp)
-        if self._encoders and self._encoders[-1][0] >= stamp:
-            self._process(stamp, wrench)
+        if not self._wrench_gate.check(stamp):
+            self.rejected += 1
             return
-        self._pending.append((stamp, wrench))
+        sample = (stamp, wrench, any(r >= 1.0 for r in reading))
+        if self._encoders and self._encoders[-1][0] >= stamp:
+            self._process(*sample)
+            return
+        self._pending.append(sample)
         while self._pending and stamp - self._pending[0][0] > self._max_wait:
             self.encoder_late += 1  # encoders did not come: go on with the latest ones
             self._process(*self._pending.popleft())
@@ -160,7 +195,7 @@ class ForceEstimatorNode(Node):
                 return x + w * (x1 - x), b + w * (b1 - b)
         return enc[0][1], enc[0][2]  # older than the whole history: the oldest one
 
-    def _process(self, stamp: int, wrench) -> None:
+    def _process(self, stamp: int, wrench, saturated: bool) -> None:
         q_a = self._encoder_at(stamp)
         if q_a is None:
             return
@@ -170,15 +205,28 @@ class ForceEstimatorNode(Node):
                 if tare.add(wrench, q_a):
                     self._tare_done.set()
             try:
-                fx, my = self.core.process(wrench, q_a)
+                estimate = self.core.process(wrench, q_a)
             except ValueError:
                 self.errors += 1
+                return
+            if saturated:
+                self.saturated += 1
+                if self._freeze:
+                    estimate = self._held
+                elif not self.saturation_stop:
+                    self.saturation_stop = (f'load cell saturated at stamp {stamp} ns: aero '
+                                            f'wrenches stopped until ~/reset_saturation')
+                    self.get_logger().error(self.saturation_stop)
+            else:
+                self._held = estimate
+            if self.saturation_stop:
+                self.withheld += 1
                 return
         self.processed += 1
         out = WrenchStamped()  # a new message per sample: publish() hands it over
         set_stamp(out.header.stamp, stamp)
         out.header.frame_id = self._out_frame
-        out.wrench.force.x, out.wrench.torque.y = fx, my
+        out.wrench.force.x, out.wrench.torque.y = estimate
         self._pub.publish(out)
 
     # --- services (executor thread) ------------------------------------------------------------
@@ -207,11 +255,29 @@ class ForceEstimatorNode(Node):
         self.get_logger().info(f'tare: {response.message}')
         return response
 
+    def _on_reset_saturation(self, request, response):
+        with self._lock:
+            was, self.saturation_stop = self.saturation_stop, ''
+        response.success = True
+        response.message = 'saturation stop cleared' if was else 'no saturation stop latched'
+        self.get_logger().info(response.message)
+        return response
+
     def _diagnose(self):
-        level = DiagnosticStatus.WARN if (self.encoder_late or self.errors) else DiagnosticStatus.OK
-        return level, 'ok' if level == DiagnosticStatus.OK else 'late encoders or bad input', {
+        if self.saturation_stop:
+            level, text = DiagnosticStatus.ERROR, self.saturation_stop
+        elif self.saturated:
+            level, text = DiagnosticStatus.WARN, (f'load cell saturated in {self.saturated} '
+                                                  f'samples (estimate frozen meanwhile)')
+        elif self.encoder_late or self.errors or self.rejected:
+            level, text = DiagnosticStatus.WARN, 'late encoders or bad input'
+        else:
+            level, text = DiagnosticStatus.OK, 'ok'
+        return level, text, {
             'processed': self.processed, 'interpolated': self.interpolated,
-            'encoder_late': self.encoder_late, 'rejected': self.rejected, 'errors': self.errors}
+            'encoder_late': self.encoder_late, 'rejected': self.rejected, 'errors': self.errors,
+            'saturated': self.saturated, 'withheld': self.withheld,
+            'saturation_reaction': 'freeze' if self._freeze else 'stop'}
 
 
 def main(args=None) -> int:

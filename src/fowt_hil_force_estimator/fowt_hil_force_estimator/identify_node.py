@@ -147,6 +147,17 @@ class CampaignDriver:
         self.node.destroy_node()
 
 
+def _positive(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
+    if not 0.0 < value < float('inf'):
+        raise argparse.ArgumentTypeError(f'must be a finite number > 0, got {text}')
+    return value
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='fowt-identify', description=__doc__.split('\n\n')[0])
     parser.add_argument('--namespace', required=True, help='turbine namespace, e.g. /wt1')
@@ -159,8 +170,9 @@ def main(argv=None) -> int:
     parser.add_argument('--out', help='write here instead of the cache')
     parser.add_argument('--force', action='store_true', help='identify even if a matching '
                         'identification is cached')
-    parser.add_argument('--timeout', type=float, default=900.0, help='s (wall) for the campaign')
-    parser.add_argument('--max-residual-ratio', type=float, default=MAX_RESIDUAL_RATIO,
+    parser.add_argument('--timeout', type=_positive, default=900.0,
+                        help='s (wall) for the campaign')
+    parser.add_argument('--max-residual-ratio', type=_positive, default=MAX_RESIDUAL_RATIO,
                         help='refuse a fit whose residual RMS exceeds this fraction of the '
                         'inertia-load RMS in Fx or My (default %(default)s)')
     args = parser.parse_args(argv)
@@ -170,7 +182,7 @@ def main(argv=None) -> int:
         settings = load_settings(args.settings)
         config, geometry = rig_config(args.params_file, prefix, settings.filter, args.geometry)
     except ValueError as exc:
-        parser.error(str(exc))
+        parser.error(' '.join(str(exc).split()))
     path = identification_cache_path(prefix, config, args.cache_dir)
     if args.out:
         path = Path(args.out)

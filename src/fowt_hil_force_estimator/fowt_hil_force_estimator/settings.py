@@ -177,6 +177,12 @@ def load_settings(path: str | Path | None = None) -> EstimatorSettings:
         data = yaml.safe_load(source.read_text())
     except OSError as exc:
         raise ValueError(f'cannot read force-estimator settings {source}: {exc}') from exc
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        where = f'line {mark.line + 1}, column {mark.column + 1}: ' if mark else ''
+        problem = getattr(exc, 'problem', None) or ' '.join(str(exc).split())
+        raise ValueError(f'force-estimator settings {source} is not valid YAML '
+                         f'({where}{problem})') from None
     if not isinstance(data, dict) or 'sample_rate_hz' not in data:
         raise ValueError(f'{source}: not a settings mapping with sample_rate_hz')
     fs = _positive(f'{source}: sample_rate_hz', data['sample_rate_hz'])

@@ -8,15 +8,11 @@ bool running                   # true while the loop produces platform states (n
 
 uint64 steps                   # 1 ms model-scale steps integrated since the last reset
 uint64 missed_samples          # steps advanced across small gaps in the sample stamps
-uint64 rejected_inputs         # input messages rejected (non-finite, wrong frame, bad stamp, ...)
+uint64 rejected_inputs         # input messages rejected (non-finite, wrong frame, stale or far stamp)
 float64 model_time             # s, model-scale time of the state (steps * 1 ms since the reset)
 
-uint32 FAULT_STAMP_GAP = 1     # a gap in sample stamps beyond the configured bound
-uint32 FAULT_STAMP_PAST = 2    # a sample stamp earlier than the last one integrated
+uint32 FAULT_STAMP_GAP = 1     # the sample stream went on beyond the bridgeable gap (new clock)
 uint32 FAULT_DIVERGENCE = 4    # state or rate beyond the plausibility bounds
-uint32 FAULT_INPUT = 8         # persistent invalid input
-uint32 FAULT_WATCHDOG = 16     # an input stream went silent
-uint32 FAULT_SATURATION = 32   # load-cell saturation reaction active
-uint32 FAULT_ESTOP = 64        # e-stop latched
+uint32 FAULT_WATCHDOG = 16     # the aero input went silent (sample_timeout, wall)
 uint32 fault_flags             # bitwise OR of FAULT_* (0 = healthy)
 string fault_text              # human-readable description of the active faults

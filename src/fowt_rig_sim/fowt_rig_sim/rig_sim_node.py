@@ -9,7 +9,14 @@ latency it measures: receipt time of the command stamped k minus the time sample
 - ``realtime``: samples on absolute monotonic deadlines ``t0 + k dt``; the robot follows the
   latest set-point received; a sample whose answer did not arrive in time is counted.
 - ``lockstep``: sample k+1 is produced only after the command answering k (or a timeout, counted),
-  so graph tests are deterministic and independent of machine load.
+  so graph tests are deterministic and independent of machine load. After a timeout the rig stops
+  waiting (one sample per ``dt`` of wall time) until a command answers again: a dead node costs
+  one timeout, not one per sample, and the robot's watchdog path runs at speed.
+
+Commands are matched to samples by stamp (unknown, stale or repeated stamps are counted, not
+used); commands beyond ``command_bound_factor`` times the robot's position or speed limits are
+rejected as implausible, inflow messages with a non-finite or out-of-range speed or a stale or
+far stamp (:class:`~fowt_hil_dynamics.stamps.StampGate`) too.
 
 The clock is a one-shot timer of the process's 1 kHz loop (:class:`~fowt_hil_dynamics.rosutil.
 SampleLoop`), so in a container with the turbine's other nodes each sample runs down the whole
@@ -47,6 +54,7 @@ from fowt_hil_dynamics.rosutil import (
     stamp_to_ns,
     turbine_prefix,
 )
+from fowt_hil_dynamics.stamps import StampGate
 from fowt_hil_msgs.msg import Inflow, RigStatus, RotorState
 
 from . import config
@@ -67,6 +75,8 @@ NODE_PARAMS = [
               'after which it is stale: it is kept, and the stale samples are counted',
               min=0.001, max=3600.0),
     NodeParam('max_inflow_speed', 20.0, 'm/s, inflow speeds beyond this are rejected', min=0.0),
+    NodeParam('command_bound_factor', 2.0, 'commands beyond this factor times the robot\'s '
+              'position or speed limit are rejected as implausible', min=1.0, max=1000.0),
     NodeParam('netft_emulator', False, 'serve the load cell over RDT/UDP instead of publishing '
               'load_cell/wrench (the netft_driver node publishes it then)'),
     NodeParam('timing_log', '', 'path of an .npz file written at shutdown with the timing of '
@@ -123,6 +133,15 @@ class RigSimNode(Node):
         self._due_time = [0] * _COMMAND_HISTORY
         self._inflow_speed = 0.0
         self._inflow_at: int | None = None
+        self._inflow_gate = StampGate(round(p['inflow_timeout'] * 1e9))
+        axes = (self.core.robot.surge, self.core.robot.pitch)
+        factor = p['command_bound_factor']
+        self._command_bound = (factor * axes[0].position_limit, factor * axes[1].position_limit,
+                               factor * axes[0].speed_limit, factor * axes[1].speed_limit)
+        # lockstep: wait the full timeout for the next answer (False after a timeout, once a
+        # command has ever answered: the chain broke, do not wait for it)
+        self._wait_for_answer = True
+        self._chain_up = False
 
         self._frame = names.load_cell_frame(self.prefix)
         self._rotor = RotorState()
@@ -186,8 +205,10 @@ class RigSimNode(Node):
         received = time.monotonic_ns()
         self.commands_received += 1
         pos, vel = msg.position, msg.velocity
+        b = self._command_bound
         if (msg.name != self._joints or len(pos) != 2 or len(vel) not in (0, 2)
-                or not all(math.isfinite(v) for v in (*pos, *vel))):
+                or not (abs(pos[0]) <= b[0] and abs(pos[1]) <= b[1])  # NaN fails too
+                or (vel and not (abs(vel[0]) <= b[2] and abs(vel[1]) <= b[3]))):
             self.commands_rejected += 1
             return
         stamp = stamp_to_ns(msg.header.stamp)
@@ -196,6 +217,7 @@ class RigSimNode(Node):
             self.commands_unmatched += 1
             return
         self._due_stamp[slot] = -1
+        self._chain_up = self._wait_for_answer = True
         due = self._due_time[slot]
         if self.timing is not None:
             self.timing.answered((stamp - self.t0_ns) // self.dt_ns, received)
@@ -216,7 +238,8 @@ class RigSimNode(Node):
 
     def _on_inflow(self, msg: Inflow) -> None:
         u = msg.rotor_effective_speed
-        if not (0.0 <= u <= self._p['max_inflow_speed']):  # NaN fails too
+        if not (0.0 <= u <= self._p['max_inflow_speed']) or (  # NaN fails too
+                not self._inflow_gate.check(stamp_to_ns(msg.header.stamp))):
             self.inflow_rejected += 1
             return
         self._inflow_speed = u
@@ -232,9 +255,10 @@ class RigSimNode(Node):
         waiting for the answer to the current one (lockstep)."""
         if self.lockstep:
             self.lockstep_waits += 1
-            self._timeout = self.sample_loop.call_at(
-                time.monotonic_ns() + round(self._p['lockstep_timeout'] * 1e9),
-                self._on_lockstep_timeout)
+            wait = (round(self._p['lockstep_timeout'] * 1e9) if self._wait_for_answer
+                    else self.dt_ns)
+            self._timeout = self.sample_loop.call_at(time.monotonic_ns() + wait,
+                                                     self._on_lockstep_timeout)
         else:
             self.sample_loop.call_at(self._wall_start + (self._k + 1) * self.dt_ns, self._tick)
 
@@ -244,6 +268,7 @@ class RigSimNode(Node):
     def _on_lockstep_timeout(self) -> None:
         self._timeout = None
         self.lockstep_timeouts += 1
+        self._wait_for_answer = not self._chain_up
         self._produce(self._k + 1)
 
     def _on_timer(self) -> None:

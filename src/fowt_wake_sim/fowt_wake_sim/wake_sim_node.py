@@ -7,7 +7,9 @@ flow to that stamp and publishes ``/wt1/inflow`` (free stream), ``/wt2/inflow`` 
 over WT2's disk at WT2's actual position) and ``/tunnel/probes`` (virtual hot-wires), all stamped
 with that rig stamp. The 1 kHz encoder streams are taken in batches every half time step (the
 flow needs them by stamp, not at once), which spares the process a wake-up per message.
-Core: :class:`fowt_wake_sim.simulator.WakeSim`.
+Inputs with non-finite values, wrong joint names or lengths, or stale or far stamps
+(:class:`~fowt_hil_dynamics.stamps.StampGate`, one per input) are rejected and counted; the
+thrust is bounded by the model's ``ct_max`` anyway. Core: :class:`fowt_wake_sim.simulator.WakeSim`.
 """
 from __future__ import annotations
 
@@ -30,10 +32,14 @@ from fowt_hil_dynamics.rosutil import (
     set_stamp,
     stamp_to_ns,
 )
+from fowt_hil_dynamics.stamps import StampGate
 from fowt_hil_msgs.msg import Inflow, Probe, ProbeArray, RotorState
 
 from .params import PARAMETERS, load_params
 from .simulator import WakeSim
+
+ROTOR_HORIZON_NS = 1_000_000_000
+"""Rotor states come at ~100 Hz: a stamp more than 1 s ahead of the last is far."""
 
 
 class WakeSimNode(Node):
@@ -49,6 +55,7 @@ class WakeSimNode(Node):
         self._q = {'wt1': (0.0, 0.0), 'wt2': (0.0, 0.0)}
         self._thrust = 0.0
         self._hub_velocity = 0.0
+        self._gates = {'wt1': StampGate(), 'wt2': StampGate(), 'rotor': StampGate(ROTOR_HORIZON_NS)}
         self._t0: int | None = None
         self._next: int | None = None
         self.updates = 0
@@ -79,20 +86,21 @@ class WakeSimNode(Node):
                                f'hot-wires, update every {self.core.dt * 1e3:.0f} ms of rig time')
 
     def _on_rotor(self, msg: RotorState) -> None:
-        if not (math.isfinite(msg.thrust) and math.isfinite(msg.hub_velocity)):
+        if not (math.isfinite(msg.thrust) and math.isfinite(msg.hub_velocity)) or (
+                not self._gates['rotor'].check(stamp_to_ns(msg.header.stamp))):
             self.rejected += 1
             return
         self._thrust, self._hub_velocity = msg.thrust, msg.hub_velocity
 
     def _on_joints(self, prefix: str, msg: JointState) -> None:
+        stamp = stamp_to_ns(msg.header.stamp)
         if msg.name != self._joints[prefix] or len(msg.position) != 2 or not all(
-                math.isfinite(v) for v in msg.position):
+                math.isfinite(v) for v in msg.position) or not self._gates[prefix].check(stamp):
             self.rejected += 1
             return
         self._q[prefix] = (msg.position[0], msg.position[1])
         if prefix != 'wt1':
             return
-        stamp = stamp_to_ns(msg.header.stamp)
         if self._t0 is None:
             self._t0, self._next = stamp, stamp
         if stamp >= self._next:

@@ -153,7 +153,7 @@ def load_run(bag: str | Path, log: Callable[[str], None] = lambda _: None) -> Ru
     markers: list[Marker] = []
     probe_rows: list[tuple[int, np.ndarray]] = []
     probe_layout: tuple | None = None
-    skipped = 0
+    skipped = malformed = 0
     for path in bag_set(bag):
         with Reader(path) as reader:
             wanted = [c for c in reader.connections if c.topic in (PHASE_TOPIC, names.PROBES)
@@ -176,10 +176,16 @@ def load_run(bag: str | Path, log: Callable[[str], None] = lambda _: None) -> Ru
                                        np.array([p.velocity.x for p in msg.probes])))
                 else:
                     prefix, topic = _TURBINE_TOPIC.fullmatch(connection.topic).groups()
-                    rows.setdefault((prefix, topic), []).append(
-                        (_stamp(msg), *_EXTRACT[topic][1](msg)))
+                    try:
+                        values = _EXTRACT[topic][1](msg)
+                    except ValueError:  # e.g. from a foreign publisher: the nodes rejected it
+                        malformed += 1
+                        continue
+                    rows.setdefault((prefix, topic), []).append((_stamp(msg), *values))
     if skipped:
         log(f'skipped {skipped} probe arrays whose probe set differs from the first one')
+    if malformed:
+        log(f'skipped {malformed} malformed messages')
     streams = {topic: {prefix: _series(r, _EXTRACT[topic][0])
                        for (prefix, t), r in rows.items() if t == topic}
                for topic in _EXTRACT}

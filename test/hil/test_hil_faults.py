@@ -1,0 +1,518 @@
+"""Issue 10: faults in the running two-turbine graph (per_node layout, each node its own process,
+lockstep, simulated rig, recorded), one scripted run:
+
+1. closed-loop decay of both turbines; during it a fuzzer publishes tens of thousands of
+   malformed messages into every input of WT2 (WT1 is the clean reference run, in the same graph
+   at the same time);
+2. both loops engaged on a fresh decay; SIGKILL to WT1's force_estimator and WT2's dynamics at
+   once: each robot_command holds, then ramps to neutral;
+3. both restarted (WT1 re-tared): the robots stay at neutral until an explicit arm, which engages
+   without a jump;
+4. WT2's dynamics reset into an implausible state: the divergence guard trips, the robot ramps
+   to neutral;
+5. SIGKILL to WT1's rig_sim: the dynamics reports the silent input (FAULT_WATCHDOG).
+
+Every check reads the bag of the run's recorder, the status topics or the processes."""
+from __future__ import annotations
+
+import math
+import random
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+import yaml
+from rosbags.rosbag2 import Reader
+
+from fowt_hil_dynamics import bagio, process, scaling
+from fowt_hil_dynamics.analysis.data import bag_set
+from fowt_hil_dynamics.farm import FarmRun, load_scenario
+from fowt_hil_dynamics.forcing import DecayStep
+from fowt_hil_dynamics.model import load_floater
+from fowt_hil_dynamics.offline import decay_records
+
+pytestmark = pytest.mark.graph
+RECORD = 12.0                 # s model of the fuzzed decay
+FUZZ_MESSAGES = 30_000
+FUZZ_RATE = 2500.0            # messages per second (wall), all inputs together
+RAMP_BOUND_S = 5.0            # s model: hold + ramp to neutral (issue 10)
+NEUTRAL = (1e-3, 1e-3)        # m, rad
+SURGE_LIMITS = (-0.25, 0.25, 0.5)   # robot_command defaults: workspace (m), speed (m/s)
+PITCH_LIMITS = (-0.20, 0.20, 2.0)   # rad, rad/s
+SAMPLE_TOPICS = ('load_cell/wrench', 'robot/joint_states', 'aero/wrench',
+                 'platform/joint_states', 'robot/command')
+
+SCENARIO = {
+    'description': 'fault test', 'clock': 'lockstep', 'turbines': [1, 2],
+    'nodes': {'rig_sim': {'rotor.speed_full_scale_rpm': 0.0}, 'forcing': {'step_force': -1.1e6}},
+    'phases': [{'kind': 'decay', 'name': 'decay_fuzzed', 'loop': 'closed_loop', 'settle': 2.0,
+                'record': RECORD}],
+}
+
+
+# --- the fuzzer ----------------------------------------------------------------------------------
+def _values(msg_type: str, msg) -> tuple:
+    """What identifies one message's content (NaN-safe) for telling fuzz from genuine in the bag."""
+    stamp = (int(msg.header.stamp.sec), int(msg.header.stamp.nanosec), str(msg.header.frame_id))
+    if msg_type == 'JointState':
+        return stamp + (tuple(msg.name), *(tuple(repr(float(v)) for v in seq)
+                                           for seq in (msg.position, msg.velocity, msg.effort)))
+    if msg_type == 'WrenchStamped':
+        f, t = msg.wrench.force, msg.wrench.torque
+        return stamp + tuple(repr(float(v)) for v in (f.x, f.y, f.z, t.x, t.y, t.z))
+    return stamp + tuple(repr(float(getattr(msg, k))) for k in (
+        'rotor_effective_speed', 'hub_speed', 'turbulence_intensity', 'wake_center_y',
+        'wake_center_z'))
+
+
+class Fuzzer:
+    """Malformed messages into every input of one turbine, each with exactly one defect in what
+    its consumer uses (a message without a defect would be a valid input: no node could tell).
+
+    Defects: a non-finite or absurd value (1e3..1e300) in a used field, a wrong frame_id, wrong
+    joint names or lengths, a stale stamp (0.5-1000 s behind the rig's: duplicates of consumed
+    samples), a far stamp (100 s to 11 days ahead), stamp zero, or everything random. The inflow
+    gets value defects only: in the decay no inflow stream exists that a stamp could be stale
+    against.
+    """
+
+    def __init__(self, run: FarmRun, prefix: str, seed: int = 10):
+        self.run, self.prefix = run, prefix
+        self.rng = random.Random(seed)
+        self.sent: dict[str, int] = {}
+        self.fingerprints: dict[str, set] = {}
+        self.thread = threading.Thread(target=self._main, name='fuzzer', daemon=True)
+        self.error: BaseException | None = None
+        self.started_ns = self.ended_ns = None
+
+    def _main(self) -> None:
+        try:
+            self._fuzz()
+        except BaseException as exc:  # reported by the test
+            self.error = exc
+
+    def _fuzz(self) -> None:
+        import rclpy
+        from geometry_msgs.msg import WrenchStamped
+        from sensor_msgs.msg import JointState
+
+        from fowt_hil_dynamics.dynamics_node import WAVE_QOS
+        from fowt_hil_dynamics.rosutil import SAMPLE_QOS, STATUS_QOS
+        from fowt_hil_msgs.msg import Inflow
+        p = self.prefix
+        inputs = {  # topic: (type, qos, used fields, frame or None, joint names?)
+            'load_cell/wrench': (WrenchStamped, SAMPLE_QOS, 'fx fy fz tx ty tz', f'{p}_load_cell'),
+            'robot/joint_states': (JointState, SAMPLE_QOS, 'q0 q1', None),
+            'aero/wrench': (WrenchStamped, SAMPLE_QOS, 'fx ty', f'{p}_platform'),
+            'wave/wrench': (WrenchStamped, WAVE_QOS, 'fx ty', f'{p}_platform'),
+            'platform/joint_states': (JointState, SAMPLE_QOS, 'q0 q1 v0 v1', f'{p}_platform'),
+            'robot/command': (JointState, SAMPLE_QOS, 'q0 q1 v0 v1', None),
+            'inflow': (Inflow, STATUS_QOS, 'u', None),
+        }
+        context = rclpy.Context()
+        rclpy.init(context=context)
+        node = rclpy.create_node('fuzzer', context=context)
+        try:
+            pubs = {t: node.create_publisher(spec[0], f'/{p}/{t}', spec[1])
+                    for t, spec in inputs.items()}
+            deadline = time.monotonic() + 20.0
+            while not all(pub.get_subscription_count() for pub in pubs.values()):
+                assert time.monotonic() < deadline, 'fuzzer: inputs without subscribers'
+                time.sleep(0.05)
+            self.started_ns = self.run._rig_time[p]
+            t0 = time.monotonic()
+            for i in range(FUZZ_MESSAGES):
+                topic = self.rng.choice(list(inputs))
+                msg_type, _, used, frame = inputs[topic]
+                msg = self._message(msg_type, used.split(), frame, self.run._rig_time[p],
+                                    topic == 'inflow')
+                self.fingerprints.setdefault(topic, set()).add(
+                    _values(msg_type.__name__, msg))
+                pubs[topic].publish(msg)
+                self.sent[topic] = self.sent.get(topic, 0) + 1
+                ahead = t0 + (i + 1) / FUZZ_RATE - time.monotonic()
+                if ahead > 0:
+                    time.sleep(ahead)
+            time.sleep(1.0)  # let reliable delivery finish before the publishers go
+            self.ended_ns = self.run._rig_time[p]
+        finally:
+            node.destroy_node()
+            context.try_shutdown()
+
+    def _absurd(self) -> float:
+        return self.rng.choice((-1.0, 1.0)) * 10.0 ** self.rng.uniform(3.0, 300.0)
+
+    def _message(self, msg_type, used: list[str], frame, now_ns: int, values_only: bool):
+        rng = self.rng
+        kinds = ['nonfinite', 'absurd']
+        if not values_only:
+            kinds += ['stale', 'far', 'zero', 'random']
+            if frame is not None:
+                kinds.append('frame')
+            if msg_type.__name__ == 'JointState':
+                kinds += ['names', 'lengths']
+        kind = rng.choice(kinds)
+        # plausible content first (small values on the rig's grid near its current stamp)
+        fields = {f: rng.uniform(-0.01, 0.01) for f in used}
+        if 'u' in fields:
+            fields['u'] = rng.uniform(0.0, 5.0)
+        stamp = now_ns + rng.randint(-50, 100) * 1_000_000
+        names = [f'{self.prefix}_surge', f'{self.prefix}_pitch']
+        lengths = (2, 2)
+        field = rng.choice(used)
+        if kind == 'nonfinite':
+            fields[field] = rng.choice((math.nan, math.inf, -math.inf))
+        elif kind == 'absurd':
+            fields[field] = (-abs(self._absurd()) if field == 'u' and rng.random() < 0.3
+                             else self._absurd())
+        elif kind == 'frame':
+            frame = rng.choice(('', 'world', f'{self.prefix}_hub', 'wt9_platform',
+                                f'{self.prefix}_load_cell' if 'platform' in frame
+                                else f'{self.prefix}_platform'))
+        elif kind == 'names':
+            names = rng.choice(([names[1], names[0]], [names[0]], ['surge', 'pitch'],
+                                ['wt9_surge', 'wt9_pitch'], []))
+        elif kind == 'lengths':
+            lengths = rng.choice(((1, 2), (3, 2), (0, 0), (2, 1), (2, 3)))
+            if 'v0' not in fields:          # velocities unused: break the positions
+                lengths = (rng.choice((0, 1, 3)), 2)
+        elif kind == 'stale':
+            stamp = now_ns - rng.randint(500, 1_000_000) * 1_000_000
+        elif kind == 'far':
+            stamp = now_ns + rng.randint(100_000, 10**9) * 1_000_000
+        elif kind == 'zero':
+            stamp = 0
+        else:  # random: every number from a wide distribution, random stamp
+            fields = {f: rng.choice((math.nan, self._absurd(), rng.gauss(0.0, 1e3)))
+                      for f in fields}
+            stamp = rng.randint(-2**31, 2**31 - 1) * 1_000_000_000 + rng.randint(0, 999_999_999)
+        msg = msg_type()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        if frame is not None:
+            msg.header.frame_id = frame
+        if msg_type.__name__ == 'WrenchStamped':
+            f, t = msg.wrench.force, msg.wrench.torque
+            for key, value in fields.items():
+                setattr(f if key[0] == 'f' else t, key[1], value)
+        elif msg_type.__name__ == 'JointState':
+            msg.name = names
+            q = [fields.get('q0', 0.0), fields.get('q1', 0.0)]
+            v = [fields.get('v0', 0.0), fields.get('v1', 0.0)]
+            msg.position = (q * 2)[:lengths[0]]
+            msg.velocity = (v * 2)[:lengths[1]] if 'v0' in fields else (v * 2)[:2]
+        else:
+            msg.rotor_effective_speed = fields['u']
+            msg.hub_speed = fields['u']
+        return msg
+
+
+# --- the scripted run ----------------------------------------------------------------------------
+def _wait_for(predicate, run: FarmRun, timeout: float, what: str) -> None:
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < deadline, f'timed out waiting for {what}'
+        run._spin(0.05)
+
+
+def _managed(run: FarmRun, name: str) -> process.ManagedProcess:
+    return next(p for p in reversed(run.procs) if p.name == name and p.report is None)
+
+
+def _kill(run: FarmRun, name: str) -> None:
+    proc = _managed(run, name)
+    proc.send(signal.SIGKILL)
+    proc.stop()
+
+
+@pytest.fixture(scope='module')
+def faults(tmp_path_factory, cache):
+    """Run the script; return what the checks need (events in rig time, fuzz, status)."""
+    from std_srvs.srv import SetBool, Trigger
+
+    from fowt_hil_dynamics.rosutil import STATUS_QOS
+    from fowt_hil_msgs.msg import HilStatus
+    from fowt_hil_msgs.srv import ResetState, SetMode
+    tmp = tmp_path_factory.mktemp('faults')
+    (tmp / 'faults.yaml').write_text(yaml.safe_dump(SCENARIO))
+    out = tmp / 'run'
+    logs = []
+    run = FarmRun(load_scenario(str(tmp / 'faults.yaml')), out, 'per_node', str(cache),
+                  record=True, analyse=False, log=logs.append)
+    shm_before = process.shm_snapshot()
+    result = {'out': out, 'logs': logs, 'shm_before': shm_before}
+    try:
+        run.start_graph()
+        hil_status = {p: [] for p in run.prefixes}
+        for p in run.prefixes:
+            run.node.create_subscription(HilStatus, f'/{p}/hil/status', hil_status[p].append,
+                                         STATUS_QOS)
+        result['hil_status'] = hil_status
+        # 1. fuzz WT2 during the closed-loop decay, WT1 the clean reference
+        fuzzer = Fuzzer(run, 'wt2')
+        phase = run.scenario['phases'][0]
+        starter = threading.Thread(target=lambda: (
+            _poll_release(run), fuzzer.thread.start()), daemon=True)
+        starter.start()
+        run.run_phase(phase)
+        fuzzer.thread.join(timeout=120.0)
+        assert not fuzzer.thread.is_alive(), 'the fuzzer did not finish within the decay'
+        result['fuzzer'] = fuzzer
+        result['alive_after_fuzz'] = [p.name for p in run.procs if p.report is None
+                                      and not p.alive()]
+
+        # 2. engaged loops on a fresh decay; kill WT1's estimator and WT2's dynamics
+        fx, my = DecayStep(load_floater(), -1.1e6).force
+        for p in run.prefixes:
+            run.call(SetMode, f'/{p}/dynamics/set_mode', SetMode.Request(mode=1))
+            run.call(ResetState, f'/{p}/dynamics/reset',
+                     ResetState.Request(equilibrium=True, force_x=fx, moment_y=my))
+            run.call(SetBool, f'/{p}/robot_command/arm', SetBool.Request(data=True))
+        run.wait_model_seconds(3.0, 'engaged on a fresh decay')
+        result['kill_wall_ns'] = time.time_ns()
+        _kill(run, 'wt1_force_estimator')
+        _kill(run, 'wt2_dynamics')
+        result['kill'] = {p: run.rig_time(p) for p in run.prefixes}
+        run.wait_model_seconds(RAMP_BOUND_S + 1.0, 'after the kills')
+
+        # 3. restart, re-tare WT1, reset both dynamics away from neutral, hold, then arm
+        run.restart_node('wt1', 'force_estimator')
+        run.restart_node('wt2', 'dynamics')
+        run.call(Trigger, '/wt1/force_estimator/tare', timeout=60.0)
+        for p in run.prefixes:
+            run.call(SetMode, f'/{p}/dynamics/set_mode', SetMode.Request(mode=1))
+            run.call(ResetState, f'/{p}/dynamics/reset',
+                     ResetState.Request(equilibrium=True, force_x=fx, moment_y=my))
+        result['restarted'] = {p: run.rig_time(p) for p in run.prefixes}
+        run.wait_model_seconds(1.0, 'restarted, not armed')
+        result['rearm'] = {p: run.rig_time(p) for p in run.prefixes}
+        for p in run.prefixes:
+            run.call(SetBool, f'/{p}/robot_command/arm', SetBool.Request(data=True))
+        run.wait_model_seconds(3.0, 'engaged again')
+
+        # 4. WT2: a state beyond the plausibility bounds (75 m surge full scale)
+        run.call(ResetState, '/wt2/dynamics/reset', ResetState.Request(
+            surge=75.0 / scaling.LENGTH))
+        result['diverge'] = run.rig_time('wt2')
+        run.wait_model_seconds(RAMP_BOUND_S + 1.0, 'after the divergence')
+
+        # 5. WT1's rig dies: its dynamics reports the silent input
+        _kill(run, 'wt1_rig_sim')
+        killed = time.monotonic()
+        n0 = len(hil_status['wt1'])
+        _wait_for(lambda: any(s.fault_flags & HilStatus.FAULT_WATCHDOG
+                              for s in hil_status['wt1'][n0:]), run, 10.0, 'FAULT_WATCHDOG')
+        result['rig_kill_detected_s'] = time.monotonic() - killed
+        result['watchdog_status'] = next(s for s in hil_status['wt1'][n0:]
+                                         if s.fault_flags & HilStatus.FAULT_WATCHDOG)
+        result['alive_at_end'] = [p.name for p in run.procs if p.report is None and p.alive()]
+    finally:
+        result['code'] = run.finish(0)
+    result['bag'] = out / 'bag'
+    return result
+
+
+def _poll_release(run: FarmRun) -> None:
+    deadline = time.monotonic() + 300.0
+    while not any(e['event'] == 'release' and e['turbine'] == 'wt2' for e in run.events):
+        if time.monotonic() > deadline:
+            return
+        time.sleep(0.02)
+
+
+# --- reading the bag -----------------------------------------------------------------------------
+@pytest.fixture(scope='module')
+def bag(faults):
+    """Every message of the run: {topic: [(stamp_ns, msg, is_fuzz, logged_ns)]}, in bag order
+    (the log time is the recorder's wall clock)."""
+    fuzzer = faults['fuzzer']
+    store = bagio.project_typestore()
+    messages: dict[str, list] = {}
+    for path in bag_set(faults['bag']):
+        with Reader(path) as reader:
+            for conn, logged, raw in reader.messages():
+                msg = store.deserialize_cdr(raw, conn.msgtype)
+                topic = conn.topic
+                if not hasattr(msg, 'header'):
+                    messages.setdefault(topic, []).append((None, msg, False, logged))
+                    continue
+                stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                short = topic.split('/', 2)[-1]
+                kind = conn.msgtype.rsplit('/', 1)[-1]
+                fuzz = (topic.startswith('/wt2/') and short in fuzzer.fingerprints
+                        and _values(kind, msg) in fuzzer.fingerprints[short])
+                messages.setdefault(topic, []).append((stamp, msg, fuzz, logged))
+    return messages
+
+
+def _genuine(bag, topic, start=None, end=None):
+    return [(s, m) for s, m, fuzz, _ in bag.get(topic, []) if not fuzz
+            and (start is None or s >= start) and (end is None or s <= end)]
+
+
+def _numbers(msg) -> list[float]:
+    if hasattr(msg, 'wrench'):
+        f, t = msg.wrench.force, msg.wrench.torque
+        return [f.x, f.y, f.z, t.x, t.y, t.z]
+    return [*msg.position, *msg.velocity, *msg.effort]
+
+
+# --- checks --------------------------------------------------------------------------------------
+def test_the_run_completed_and_no_node_died_of_the_fuzz(faults):
+    assert faults['fuzzer'].error is None, repr(faults['fuzzer'].error)
+    assert faults['alive_after_fuzz'] == [], 'processes died during the fuzz'
+    assert faults['code'] == 0
+    assert sum(faults['fuzzer'].sent.values()) == FUZZ_MESSAGES
+    assert min(faults['fuzzer'].sent.values()) > FUZZ_MESSAGES / 10, 'every input fuzzed'
+
+
+def test_every_fuzz_message_was_rejected_and_counted(faults, bag):
+    """The counters of WT2's nodes on /diagnostics (before the kills) account for every fuzz
+    message into their inputs; WT1's, the clean reference, stay at zero."""
+    sent = faults['fuzzer'].sent
+    counters: dict[str, dict] = {}
+    for _, msg, _, logged in bag['/diagnostics']:
+        if logged >= faults['kill_wall_ns']:
+            break
+        for status in msg.status:
+            counters[status.name] = {v.key: v.value for v in status.values}
+    for key, name in (('rejected_inputs', 'dynamics'), ('rejected', 'force_estimator'),
+                      ('rejected_inputs', 'robot_command'), ('commands_rejected', 'rig_sim'),
+                      ('commands_unmatched', 'rig_sim'), ('inflow_rejected', 'rig_sim')):
+        assert int(counters[f'wt1/{name}'][key]) == 0, (name, key)
+    expected = {  # consumer: (counter, fuzz messages into its inputs)
+        'wt2/force_estimator': ('rejected', sent['load_cell/wrench'] + sent['robot/joint_states']),
+        'wt2/robot_command': ('rejected_inputs', sent['platform/joint_states']
+                              + sent['robot/joint_states']),
+    }
+    for name, (key, n) in expected.items():
+        assert int(counters[name][key]) == n, (name, counters[name], n)
+    dynamics = counters['wt2/dynamics']
+    wave = int(dynamics['wave_rejected'])
+    aero = int(dynamics['rejected_inputs']) - wave
+    recorded = {t: sum(1 for _, _, fuzz, _ in bag[f'/wt2/{t}'] if fuzz)
+                for t in ('aero/wrench', 'wave/wrench')}
+    print(f'dynamics rejected {aero} aero and {wave} wave fuzz messages of {sent["aero/wrench"]} '
+          f'and {sent["wave/wrench"]} sent ({recorded} in the bag)')
+    # measured: in this loaded graph (2 cores, 13 processes) the dynamics' readers (KEEP_LAST)
+    # overflowed while the process waited for the CPU and lost up to 30 % of a 4000/s flood
+    # that the recorder got whole (alone, the node counts all 10000 of the same flood); none
+    # may pass: the downstream checks and the trajectory show that
+    assert 0.7 * sent['aero/wrench'] <= aero <= sent['aero/wrench']
+    assert 0.7 * sent['wave/wrench'] <= wave <= sent['wave/wrench']
+    rig = counters['wt2/rig_sim']
+    counted = sum(int(rig[k]) for k in ('commands_rejected', 'commands_unmatched',
+                                        'inflow_rejected'))
+    # a stale command for a sample that timed out unanswered is matched (too late to be used)
+    n = sent['robot/command'] + sent['inflow']
+    assert n - int(rig['lockstep_timeouts']) <= counted <= n, rig
+
+
+def test_nothing_non_finite_and_no_command_beyond_the_limits_downstream(faults, bag):
+    for prefix in ('wt1', 'wt2'):
+        for topic in SAMPLE_TOPICS:
+            rows = _genuine(bag, f'/{prefix}/{topic}')
+            assert len(rows) > 10_000, (prefix, topic, len(rows))
+            bad = [s for s, m in rows if not all(math.isfinite(v) for v in _numbers(m))]
+            assert not bad, f'/{prefix}/{topic}: {len(bad)} non-finite messages'
+        commands = sorted(_genuine(bag, f'/{prefix}/robot/command'), key=lambda r: r[0])
+        stamps = np.array([s for s, _ in commands])
+        assert (np.diff(stamps) > 0).all(), 'one command per sample'
+        pos = np.array([m.position for _, m in commands])
+        for axis, (lower, upper, speed) in enumerate((SURGE_LIMITS, PITCH_LIMITS)):
+            assert lower - 1e-12 <= pos[:, axis].min() and pos[:, axis].max() <= upper + 1e-12
+            rate = np.abs(np.diff(pos[:, axis])) / (np.diff(stamps) * 1e-9)
+            assert rate.max() <= speed * (1 + 1e-9), (prefix, axis, rate.max())
+
+
+def test_the_fuzzed_loop_follows_the_clean_reference(faults, bag):
+    """During and after the fuzz, WT2's closed-loop decay is as close to the offline reference
+    simulation (open loop, no noise) as WT1's, the clean run in the same graph: its RMS
+    difference is at most 1.25 x WT1's + 0.1 % of the motion's RMS. Two clean loops differ from
+    the reference by their load cells' noise (about 0.3 mrad of pitch, measured flat over the
+    decay: 3 % of the pitch RMS); one accepted fuzz value would be 1e3 N or a stale sample."""
+    release = {e['turbine']: e['stamp_ns'] for e in faults['fuzzer'].run.events
+               if e['event'] == 'release'}
+    n = round(RECORD * 1000)
+    reference = decay_records({'ref': load_floater()}, scaling.to_full(RECORD, 'time'),
+                              0.0)['ref']
+    fuzzer = faults['fuzzer']
+    assert fuzzer.started_ns - release['wt2'] < 2e9 and fuzzer.ended_ns > fuzzer.started_ns
+    rms = {}
+    for p in ('wt1', 'wt2'):
+        rows = _genuine(bag, f'/{p}/platform/joint_states', release[p],
+                        release[p] + (n - 1) * 1_000_000)
+        k = np.array([(s - release[p]) // 1_000_000 for s, _ in rows])
+        assert len(set(k.tolist())) == len(k) > 0.999 * n, f'{p}: samples missing or repeated'
+        pos = np.array([m.position for _, m in rows])
+        for axis, name, factor in ((0, 'surge', scaling.LENGTH), (1, 'pitch', 1.0)):
+            ref = reference.state[k + 1, axis]
+            rms[p, name] = (np.sqrt(np.mean((pos[:, axis] * factor - ref) ** 2))
+                            / np.sqrt(np.mean(ref ** 2)))
+    for name in ('surge', 'pitch'):
+        print(f'{name}: RMS difference to the offline reference, clean WT1 '
+              f'{100 * rms["wt1", name]:.2f} %, fuzzed WT2 {100 * rms["wt2", name]:.2f} %')
+        assert rms['wt1', name] < 0.05, 'the clean loop itself is off'
+        assert rms['wt2', name] <= 1.25 * rms['wt1', name] + 0.001, name
+
+
+def _commands(bag, prefix, start, end):
+    rows = sorted(_genuine(bag, f'/{prefix}/robot/command', start, end), key=lambda r: r[0])
+    return np.array([s for s, _ in rows]), np.array([m.position for _, m in rows])
+
+
+@pytest.mark.parametrize('prefix, killed', [('wt1', 'force_estimator'), ('wt2', 'dynamics')])
+def test_a_killed_node_makes_the_robot_hold_then_ramp_to_neutral(faults, bag, prefix, killed):
+    kill = faults['kill'][prefix]
+    stamps, pos = _commands(bag, prefix, kill - 200_000_000, kill + round(6e9))
+    moving = pos[stamps < kill]
+    assert np.abs(moving[-1]).max() > 0.01, 'the robot was away from neutral at the kill'
+    late = stamps >= kill + round(RAMP_BOUND_S * 1e9)
+    assert late.any()
+    assert np.all(np.abs(pos[late, 0]) < NEUTRAL[0]) and np.all(np.abs(pos[late, 1]) < NEUTRAL[1])
+    done = stamps[(np.abs(pos[:, 0]) < NEUTRAL[0]) & (np.abs(pos[:, 1]) < NEUTRAL[1])
+                  & (stamps > kill)]
+    print(f'{prefix} ({killed} killed): at neutral {(done[0] - kill) * 1e-9:.2f} s model after')
+    # hold: the first commands after the kill stay where the robot was (within the speed limit)
+    after = pos[stamps >= kill]
+    assert np.abs(after[0] - moving[-1]).max() <= SURGE_LIMITS[2] * 2e-3
+
+
+def test_after_a_restart_the_loop_resumes_only_on_arm_and_without_a_jump(faults, bag):
+    for prefix in ('wt1', 'wt2'):
+        restarted, rearm = faults['restarted'][prefix], faults['rearm'][prefix]
+        stamps, pos = _commands(bag, prefix, restarted, rearm)
+        assert len(stamps) > 500
+        assert np.abs(pos).max() < 1e-3, 'held at neutral until the arm'
+        stamps, pos = _commands(bag, prefix, rearm, rearm + round(3e9))
+        step = np.abs(np.diff(pos, axis=0)) / (np.diff(stamps)[:, None] * 1e-9)
+        assert step[:, 0].max() <= SURGE_LIMITS[2] * (1 + 1e-9)
+        assert step[:, 1].max() <= PITCH_LIMITS[2] * (1 + 1e-9)
+        platform = _genuine(bag, f'/{prefix}/platform/joint_states', stamps[-1], stamps[-1])
+        assert platform, 'the loop runs again'
+        assert pos[-1] == pytest.approx(list(platform[0][1].position), abs=1e-4), \
+            'engaged onto the platform state'
+
+
+def test_the_divergence_guard_stops_feeding_the_robot(faults, bag):
+    diverge = faults['diverge']
+    status = [m for s, m, _, _ in bag['/wt2/hil/status'] if s >= diverge - 10**8]
+    assert any(m.fault_flags & 4 and 'plausibility' in m.fault_text for m in status)
+    states = _genuine(bag, '/wt2/platform/joint_states', diverge + round(0.5e9))
+    assert not states, 'no platform state after the fault'
+    stamps, pos = _commands(bag, 'wt2', diverge, diverge + round(6e9))
+    late = stamps >= diverge + round(RAMP_BOUND_S * 1e9)
+    assert late.any() and np.abs(pos[late]).max() < 1e-3
+
+
+def test_a_dead_rig_is_reported_as_a_silent_input(faults):
+    status = faults['watchdog_status']
+    assert not status.running and 'no aero sample' in status.fault_text
+    assert faults['rig_kill_detected_s'] < 3.0
+    print(f'rig kill reported after {faults["rig_kill_detected_s"]:.2f} s wall')
+
+
+def test_no_process_or_shm_file_left(faults):
+    left = process.shm_snapshot() - faults['shm_before']
+    assert not left, sorted(left)
