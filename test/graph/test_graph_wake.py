@@ -70,3 +70,59 @@ def test_wake_coupling_and_advection_delay(launcher, ros_node):
     u = scaling.to_model(12.3, 'velocity')
     expected = spacing / (0.5 * (u + u * math.sqrt(1.0 - 0.82)))
     assert 0.7 * expected < delay < 1.3 * expected, (delay, expected)
+
+
+def test_wake_and_rigs_reject_malformed_inputs(launcher, ros_node):
+    """Issue 10, item 1, for the wind side of the graph: 8000 malformed messages (fowt_fuzz)
+    into every input of wake_sim (WT1's rotor state, both robots' encoders) and of the rigs
+    (inflow, robot command), real time. Every one is rejected and counted (wake_sim: at least
+    70 %, the rest may be lost by its KEEP_LAST readers under the flood; the rigs: all), the
+    nodes live, and the flow goes on unchanged: finite, WT1's mean inflow within 2 %."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from fowt_fuzz import Fuzzer, Input
+    from sensor_msgs.msg import JointState
+
+    from fowt_hil_dynamics.rosutil import SAMPLE_QOS
+    inflow = {'wt1': [], 'wt2': []}
+    for p in inflow:
+        ros_node.create_subscription(Inflow, f'/{p}/inflow', lambda m, p=p: inflow[p].append(
+            (time.monotonic(), m.rotor_effective_speed, m.hub_speed)), STATUS_QOS)
+    counters = {}
+    ros_node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: counters.update(
+        (s.name, {v.key: v.value for v in s.values}) for s in m.status), STATUS_QOS)
+    procs = [launcher.start('rig_sim', namespace=f'/{p}', params={
+        'rotor.speed_full_scale_rpm': rpm}) for p, rpm in (('wt1', 9.5), ('wt2', 6.0))]
+    procs.append(launcher.start('wake_sim'))
+    launcher.wait_for_nodes(ros_node, [('rig_sim', '/wt1'), ('rig_sim', '/wt2'),
+                                       ('wake_sim', '/')])
+    assert spin_until(ros_node, lambda: len(inflow['wt2']) > 300, 30.0)
+    inputs = {'/wt1/rotor/state': Input(RotorState, STATUS_QOS, ('thrust', 'hv'))}
+    for p in ('wt1', 'wt2'):
+        joints = (f'{p}_surge', f'{p}_pitch')
+        inputs[f'/{p}/robot/joint_states'] = Input(JointState, SAMPLE_QOS, ('q0', 'q1'),
+                                                   joints=joints)
+        inputs[f'/{p}/robot/command'] = Input(JointState, SAMPLE_QOS, ('q0', 'q1', 'v0', 'v1'),
+                                              joints=joints)
+        inputs[f'/{p}/inflow'] = Input(Inflow, STATUS_QOS, ('u',))
+    before = np.mean([u for _, u, _ in inflow['wt1'][-200:]])
+    fuzzer = Fuzzer(inputs, lambda: time.time_ns() // 1_000_000 * 1_000_000, 8000, 1500.0)
+    t_start = time.monotonic()
+    fuzzer.start()
+    assert spin_until(ros_node, lambda: fuzzer.join(0.0), 60.0) and fuzzer.error is None
+    t_end = time.monotonic()
+    spin_until(ros_node, lambda: time.monotonic() - t_end > 2.5, 5.0)  # diagnostics at 1 Hz
+    assert all(proc.alive() for proc in procs)
+    sent = fuzzer.sent
+    wake = sum(sent[f'/{p}/robot/joint_states'] for p in ('wt1', 'wt2')) + sent['/wt1/rotor/state']
+    rejected = int(counters['wake_sim']['rejected_inputs'])
+    print(f'wake_sim rejected {rejected} of {wake} fuzz messages')
+    assert 0.7 * wake <= rejected <= wake
+    for p in ('wt1', 'wt2'):
+        rig = counters[f'{p}/rig_sim']
+        counted = sum(int(rig[k]) for k in ('commands_rejected', 'commands_unmatched',
+                                            'inflow_rejected'))
+        assert counted == sent[f'/{p}/robot/command'] + sent[f'/{p}/inflow'], (p, rig)
+    during = [(u, h) for t, u, h in inflow['wt1'] if t_start <= t <= t_end]
+    assert len(during) > 100 and all(math.isfinite(u) and math.isfinite(h) for u, h in during)
+    assert np.mean([u for u, _ in during]) == pytest.approx(before, rel=0.02)
+    assert all(math.isfinite(u) for _, u, _ in inflow['wt2'])

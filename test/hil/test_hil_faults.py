@@ -16,7 +16,6 @@ Every check reads the bag of the run's recorder, the status topics or the proces
 from __future__ import annotations
 
 import math
-import random
 import signal
 import threading
 import time
@@ -24,6 +23,7 @@ import time
 import numpy as np
 import pytest
 import yaml
+from fowt_fuzz import Fuzzer
 from rosbags.rosbag2 import Reader
 
 from fowt_hil_dynamics import bagio, process, scaling
@@ -52,160 +52,28 @@ SCENARIO = {
 }
 
 
-# --- the fuzzer ----------------------------------------------------------------------------------
-def _values(msg_type: str, msg) -> tuple:
-    """What identifies one message's content (NaN-safe) for telling fuzz from genuine in the bag."""
-    stamp = (int(msg.header.stamp.sec), int(msg.header.stamp.nanosec), str(msg.header.frame_id))
-    if msg_type == 'JointState':
-        return stamp + (tuple(msg.name), *(tuple(repr(float(v)) for v in seq)
-                                           for seq in (msg.position, msg.velocity, msg.effort)))
-    if msg_type == 'WrenchStamped':
-        f, t = msg.wrench.force, msg.wrench.torque
-        return stamp + tuple(repr(float(v)) for v in (f.x, f.y, f.z, t.x, t.y, t.z))
-    return stamp + tuple(repr(float(getattr(msg, k))) for k in (
-        'rotor_effective_speed', 'hub_speed', 'turbulence_intensity', 'wake_center_y',
-        'wake_center_z'))
+def wt2_inputs() -> dict:
+    """Every input of WT2's nodes (the inflow: values only, no wake runs in the decay)."""
+    from fowt_fuzz import Input
+    from geometry_msgs.msg import WrenchStamped
+    from sensor_msgs.msg import JointState
 
-
-class Fuzzer:
-    """Malformed messages into every input of one turbine, each with exactly one defect in what
-    its consumer uses (a message without a defect would be a valid input: no node could tell).
-
-    Defects: a non-finite or absurd value (1e3..1e300) in a used field, a wrong frame_id, wrong
-    joint names or lengths, a stale stamp (0.5-1000 s behind the rig's: duplicates of consumed
-    samples), a far stamp (100 s to 11 days ahead), stamp zero, or everything random. The inflow
-    gets value defects only: in the decay no inflow stream exists that a stamp could be stale
-    against.
-    """
-
-    def __init__(self, run: FarmRun, prefix: str, seed: int = 10):
-        self.run, self.prefix = run, prefix
-        self.rng = random.Random(seed)
-        self.sent: dict[str, int] = {}
-        self.fingerprints: dict[str, set] = {}
-        self.thread = threading.Thread(target=self._main, name='fuzzer', daemon=True)
-        self.error: BaseException | None = None
-        self.started_ns = self.ended_ns = None
-
-    def _main(self) -> None:
-        try:
-            self._fuzz()
-        except BaseException as exc:  # reported by the test
-            self.error = exc
-
-    def _fuzz(self) -> None:
-        import rclpy
-        from geometry_msgs.msg import WrenchStamped
-        from sensor_msgs.msg import JointState
-
-        from fowt_hil_dynamics.dynamics_node import WAVE_QOS
-        from fowt_hil_dynamics.rosutil import SAMPLE_QOS, STATUS_QOS
-        from fowt_hil_msgs.msg import Inflow
-        p = self.prefix
-        inputs = {  # topic: (type, qos, used fields, frame or None, joint names?)
-            'load_cell/wrench': (WrenchStamped, SAMPLE_QOS, 'fx fy fz tx ty tz', f'{p}_load_cell'),
-            'robot/joint_states': (JointState, SAMPLE_QOS, 'q0 q1', None),
-            'aero/wrench': (WrenchStamped, SAMPLE_QOS, 'fx ty', f'{p}_platform'),
-            'wave/wrench': (WrenchStamped, WAVE_QOS, 'fx ty', f'{p}_platform'),
-            'platform/joint_states': (JointState, SAMPLE_QOS, 'q0 q1 v0 v1', f'{p}_platform'),
-            'robot/command': (JointState, SAMPLE_QOS, 'q0 q1 v0 v1', None),
-            'inflow': (Inflow, STATUS_QOS, 'u', None),
-        }
-        context = rclpy.Context()
-        rclpy.init(context=context)
-        node = rclpy.create_node('fuzzer', context=context)
-        try:
-            pubs = {t: node.create_publisher(spec[0], f'/{p}/{t}', spec[1])
-                    for t, spec in inputs.items()}
-            deadline = time.monotonic() + 20.0
-            while not all(pub.get_subscription_count() for pub in pubs.values()):
-                assert time.monotonic() < deadline, 'fuzzer: inputs without subscribers'
-                time.sleep(0.05)
-            self.started_ns = self.run._rig_time[p]
-            t0 = time.monotonic()
-            for i in range(FUZZ_MESSAGES):
-                topic = self.rng.choice(list(inputs))
-                msg_type, _, used, frame = inputs[topic]
-                msg = self._message(msg_type, used.split(), frame, self.run._rig_time[p],
-                                    topic == 'inflow')
-                self.fingerprints.setdefault(topic, set()).add(
-                    _values(msg_type.__name__, msg))
-                pubs[topic].publish(msg)
-                self.sent[topic] = self.sent.get(topic, 0) + 1
-                ahead = t0 + (i + 1) / FUZZ_RATE - time.monotonic()
-                if ahead > 0:
-                    time.sleep(ahead)
-            time.sleep(1.0)  # let reliable delivery finish before the publishers go
-            self.ended_ns = self.run._rig_time[p]
-        finally:
-            node.destroy_node()
-            context.try_shutdown()
-
-    def _absurd(self) -> float:
-        return self.rng.choice((-1.0, 1.0)) * 10.0 ** self.rng.uniform(3.0, 300.0)
-
-    def _message(self, msg_type, used: list[str], frame, now_ns: int, values_only: bool):
-        rng = self.rng
-        kinds = ['nonfinite', 'absurd']
-        if not values_only:
-            kinds += ['stale', 'far', 'zero', 'random']
-            if frame is not None:
-                kinds.append('frame')
-            if msg_type.__name__ == 'JointState':
-                kinds += ['names', 'lengths']
-        kind = rng.choice(kinds)
-        # plausible content first (small values on the rig's grid near its current stamp)
-        fields = {f: rng.uniform(-0.01, 0.01) for f in used}
-        if 'u' in fields:
-            fields['u'] = rng.uniform(0.0, 5.0)
-        stamp = now_ns + rng.randint(-50, 100) * 1_000_000
-        names = [f'{self.prefix}_surge', f'{self.prefix}_pitch']
-        lengths = (2, 2)
-        field = rng.choice(used)
-        if kind == 'nonfinite':
-            fields[field] = rng.choice((math.nan, math.inf, -math.inf))
-        elif kind == 'absurd':
-            fields[field] = (-abs(self._absurd()) if field == 'u' and rng.random() < 0.3
-                             else self._absurd())
-        elif kind == 'frame':
-            frame = rng.choice(('', 'world', f'{self.prefix}_hub', 'wt9_platform',
-                                f'{self.prefix}_load_cell' if 'platform' in frame
-                                else f'{self.prefix}_platform'))
-        elif kind == 'names':
-            names = rng.choice(([names[1], names[0]], [names[0]], ['surge', 'pitch'],
-                                ['wt9_surge', 'wt9_pitch'], []))
-        elif kind == 'lengths':
-            lengths = rng.choice(((1, 2), (3, 2), (0, 0), (2, 1), (2, 3)))
-            if 'v0' not in fields:          # velocities unused: break the positions
-                lengths = (rng.choice((0, 1, 3)), 2)
-        elif kind == 'stale':
-            stamp = now_ns - rng.randint(500, 1_000_000) * 1_000_000
-        elif kind == 'far':
-            stamp = now_ns + rng.randint(100_000, 10**9) * 1_000_000
-        elif kind == 'zero':
-            stamp = 0
-        else:  # random: every number from a wide distribution, random stamp
-            fields = {f: rng.choice((math.nan, self._absurd(), rng.gauss(0.0, 1e3)))
-                      for f in fields}
-            stamp = rng.randint(-2**31, 2**31 - 1) * 1_000_000_000 + rng.randint(0, 999_999_999)
-        msg = msg_type()
-        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
-        if frame is not None:
-            msg.header.frame_id = frame
-        if msg_type.__name__ == 'WrenchStamped':
-            f, t = msg.wrench.force, msg.wrench.torque
-            for key, value in fields.items():
-                setattr(f if key[0] == 'f' else t, key[1], value)
-        elif msg_type.__name__ == 'JointState':
-            msg.name = names
-            q = [fields.get('q0', 0.0), fields.get('q1', 0.0)]
-            v = [fields.get('v0', 0.0), fields.get('v1', 0.0)]
-            msg.position = (q * 2)[:lengths[0]]
-            msg.velocity = (v * 2)[:lengths[1]] if 'v0' in fields else (v * 2)[:2]
-        else:
-            msg.rotor_effective_speed = fields['u']
-            msg.hub_speed = fields['u']
-        return msg
+    from fowt_hil_dynamics.dynamics_node import WAVE_QOS
+    from fowt_hil_dynamics.rosutil import SAMPLE_QOS, STATUS_QOS
+    from fowt_hil_msgs.msg import Inflow
+    joints = ('wt2_surge', 'wt2_pitch')
+    wrench = ('fx', 'fy', 'fz', 'tx', 'ty', 'tz')
+    return {
+        '/wt2/load_cell/wrench': Input(WrenchStamped, SAMPLE_QOS, wrench, 'wt2_load_cell'),
+        '/wt2/robot/joint_states': Input(JointState, SAMPLE_QOS, ('q0', 'q1'), joints=joints),
+        '/wt2/aero/wrench': Input(WrenchStamped, SAMPLE_QOS, ('fx', 'ty'), 'wt2_platform'),
+        '/wt2/wave/wrench': Input(WrenchStamped, WAVE_QOS, ('fx', 'ty'), 'wt2_platform'),
+        '/wt2/platform/joint_states': Input(JointState, SAMPLE_QOS, ('q0', 'q1', 'v0', 'v1'),
+                                            'wt2_platform', joints),
+        '/wt2/robot/command': Input(JointState, SAMPLE_QOS, ('q0', 'q1', 'v0', 'v1'),
+                                    joints=joints),
+        '/wt2/inflow': Input(Inflow, STATUS_QOS, ('u',), values_only=True),
+    }
 
 
 # --- the scripted run ----------------------------------------------------------------------------
@@ -250,15 +118,15 @@ def faults(tmp_path_factory, cache):
                                          STATUS_QOS)
         result['hil_status'] = hil_status
         # 1. fuzz WT2 during the closed-loop decay, WT1 the clean reference
-        fuzzer = Fuzzer(run, 'wt2')
+        fuzzer = Fuzzer(wt2_inputs(), lambda: run._rig_time['wt2'], FUZZ_MESSAGES, FUZZ_RATE)
         phase = run.scenario['phases'][0]
-        starter = threading.Thread(target=lambda: (
-            _poll_release(run), fuzzer.thread.start()), daemon=True)
+        starter = threading.Thread(target=lambda: (_poll_release(run), fuzzer.start()),
+                                   daemon=True)
         starter.start()
         run.run_phase(phase)
-        fuzzer.thread.join(timeout=120.0)
-        assert not fuzzer.thread.is_alive(), 'the fuzzer did not finish within the decay'
+        assert fuzzer.join(timeout=120.0), 'the fuzzer did not finish'
         result['fuzzer'] = fuzzer
+        result['events'] = run.events
         result['alive_after_fuzz'] = [p.name for p in run.procs if p.report is None
                                       and not p.alive()]
 
@@ -338,10 +206,7 @@ def bag(faults):
                     messages.setdefault(topic, []).append((None, msg, False, logged))
                     continue
                 stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-                short = topic.split('/', 2)[-1]
-                kind = conn.msgtype.rsplit('/', 1)[-1]
-                fuzz = (topic.startswith('/wt2/') and short in fuzzer.fingerprints
-                        and _values(kind, msg) in fuzzer.fingerprints[short])
+                fuzz = fuzzer.is_fuzz(topic, msg)
                 messages.setdefault(topic, []).append((stamp, msg, fuzz, logged))
     return messages
 
@@ -370,7 +235,7 @@ def test_the_run_completed_and_no_node_died_of_the_fuzz(faults):
 def test_every_fuzz_message_was_rejected_and_counted(faults, bag):
     """The counters of WT2's nodes on /diagnostics (before the kills) account for every fuzz
     message into their inputs; WT1's, the clean reference, stay at zero."""
-    sent = faults['fuzzer'].sent
+    sent = {t.removeprefix('/wt2/'): n for t, n in faults['fuzzer'].sent.items()}
     counters: dict[str, dict] = {}
     for _, msg, _, logged in bag['/diagnostics']:
         if logged >= faults['kill_wall_ns']:
@@ -432,8 +297,7 @@ def test_the_fuzzed_loop_follows_the_clean_reference(faults, bag):
     difference is at most 1.25 x WT1's + 0.1 % of the motion's RMS. Two clean loops differ from
     the reference by their load cells' noise (about 0.3 mrad of pitch, measured flat over the
     decay: 3 % of the pitch RMS); one accepted fuzz value would be 1e3 N or a stale sample."""
-    release = {e['turbine']: e['stamp_ns'] for e in faults['fuzzer'].run.events
-               if e['event'] == 'release'}
+    release = {e['turbine']: e['stamp_ns'] for e in faults['events'] if e['event'] == 'release'}
     n = round(RECORD * 1000)
     reference = decay_records({'ref': load_floater()}, scaling.to_full(RECORD, 'time'),
                               0.0)['ref']

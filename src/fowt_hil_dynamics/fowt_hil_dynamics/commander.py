@@ -134,7 +134,7 @@ class RobotCommander:
 
     # --- the 1 kHz path ------------------------------------------------------------------------
     def _plausible(self, values, bounds) -> bool:
-        if all(abs(v) <= b for v, b in zip(values, bounds, strict=True)):  # NaN fails too
+        if abs(values[0]) <= bounds[0] and abs(values[1]) <= bounds[1]:  # NaN fails too
             return True
         self.rejected_inputs += 1
         return False

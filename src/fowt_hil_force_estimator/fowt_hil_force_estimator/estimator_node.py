@@ -106,8 +106,7 @@ class ForceEstimatorNode(Node):
         mismatch = identification.mismatch(config)
         if mismatch:
             self.get_logger().warn(mismatch)
-        self._range = (p['range_force_xy'], p['range_force_xy'], p['range_force_z'],
-                       *(p['range_torque'],) * 3)
+        self._range = (p['range_force_xy'], p['range_force_z'], p['range_torque'])
         self._freeze = p['saturation_reaction'] == 'freeze'
         self._encoder_bound = (p['max_abs_surge'], p['max_abs_pitch'])
         self._max_wait = round(p['max_wait'] * 1e9)
@@ -160,15 +159,19 @@ class ForceEstimatorNode(Node):
     def _on_wrench(self, msg: WrenchStamped) -> None:
         f, t = msg.wrench.force, msg.wrench.torque
         wrench = (f.x, f.y, f.z, t.x, t.y, t.z)
-        reading = [abs(v) / r for v, r in zip(wrench, self._range, strict=True)]
-        if msg.header.frame_id != self._frame or not all(r <= 2.0 for r in reading):  # and NaN
+        # fraction of its range each axis reads: beyond 2 impossible, from 1 on saturated
+        rf, rz, rt = self._range
+        reading = max(abs(f.x) / rf, abs(f.y) / rf, abs(f.z) / rz, abs(t.x) / rt,
+                      abs(t.y) / rt, abs(t.z) / rt)
+        if msg.header.frame_id != self._frame or not (
+                reading <= 2.0 and math.isfinite(sum(wrench))):  # max() may hide a NaN
             self.rejected += 1
             return
         stamp = stamp_to_ns(msg.header.stamp)
         if not self._wrench_gate.check(stamp):
             self.rejected += 1
             return
-        sample = (stamp, wrench, any(r >= 1.0 for r in reading))
+        sample = (stamp, wrench, reading >= 1.0)
         if self._encoders and self._encoders[-1][0] >= stamp:
             self._process(*sample)
             return

@@ -13,8 +13,8 @@ latency it measures: receipt time of the command stamped k minus the time sample
   waiting (one sample per ``dt`` of wall time) until a command answers again: a dead node costs
   one timeout, not one per sample, and the robot's watchdog path runs at speed.
 
-Commands are matched to samples by stamp (unknown, stale or repeated stamps are counted, not
-used); commands beyond ``command_bound_factor`` times the robot's position or speed limits are
+Commands are matched to samples by stamp (unknown, repeated or stale stamps, 100 ms or more
+behind the current sample, are counted, not used); commands beyond ``command_bound_factor`` times the robot's position or speed limits are
 rejected as implausible, inflow messages with a non-finite or out-of-range speed or a stale or
 far stamp (:class:`~fowt_hil_dynamics.stamps.StampGate`) too.
 
@@ -87,6 +87,9 @@ RUNTIME_PARAMS = ('rotor.speed_full_scale_rpm',)
 """Rig parameters that may change while the rig runs (the rest is fixed at start-up)."""
 _COMMAND_HISTORY = 2000
 """Samples whose due time is remembered to match late commands (2 s at 1 kHz)."""
+_STALE_COMMAND_NS = 100_000_000
+"""A command for a sample 100 ms or more before the current one is stale: counted unmatched and
+never used (robot_command's watchdog has taken over by then)."""
 
 
 class RigSimNode(Node):
@@ -213,7 +216,8 @@ class RigSimNode(Node):
             return
         stamp = stamp_to_ns(msg.header.stamp)
         slot = ((stamp - self.t0_ns) // self.dt_ns) % _COMMAND_HISTORY
-        if self._due_stamp[slot] != stamp:  # unknown, too old, or already answered
+        if self._due_stamp[slot] != stamp or (  # unknown, stale, or already answered
+                self._stamp_ns - stamp >= _STALE_COMMAND_NS):
             self.commands_unmatched += 1
             return
         self._due_stamp[slot] = -1

@@ -7,13 +7,13 @@ flow to that stamp and publishes ``/wt1/inflow`` (free stream), ``/wt2/inflow`` 
 over WT2's disk at WT2's actual position) and ``/tunnel/probes`` (virtual hot-wires), all stamped
 with that rig stamp. The 1 kHz encoder streams are taken in batches every half time step (the
 flow needs them by stamp, not at once), which spares the process a wake-up per message.
-Inputs with non-finite values, wrong joint names or lengths, or stale or far stamps
-(:class:`~fowt_hil_dynamics.stamps.StampGate`, one per input) are rejected and counted; the
-thrust is bounded by the model's ``ct_max`` anyway. Core: :class:`fowt_wake_sim.simulator.WakeSim`.
+Inputs with non-finite or implausible values (a thrust beyond 10 x the model's largest, a hub
+speed beyond 10 x the free stream, a robot beyond 1 m or 1 rad), wrong joint names or lengths,
+or stale or far stamps (:class:`~fowt_hil_dynamics.stamps.StampGate`, one per input) are
+rejected and counted. Core: :class:`fowt_wake_sim.simulator.WakeSim`.
 """
 from __future__ import annotations
 
-import math
 import sys
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -40,6 +40,8 @@ from .simulator import WakeSim
 
 ROTOR_HORIZON_NS = 1_000_000_000
 """Rotor states come at ~100 Hz: a stamp more than 1 s ahead of the last is far."""
+MAX_ABS_POSITION = (1.0, 1.0)
+"""m, rad (model scale): beyond any rig's workspace, an encoder reading this far is corrupt."""
 
 
 class WakeSimNode(Node):
@@ -56,6 +58,10 @@ class WakeSimNode(Node):
         self._thrust = 0.0
         self._hub_velocity = 0.0
         self._gates = {'wt1': StampGate(), 'wt2': StampGate(), 'rotor': StampGate(ROTOR_HORIZON_NS)}
+        core = self.core  # plausibility: 10 x the largest thrust the model uses, 10 x the wind
+        self._max_thrust = 10.0 * 0.5 * core.air_density * core.rotor_area * core.u_inf ** 2 * (
+            core.ct_max)
+        self._max_speed = 10.0 * core.u_inf
         self._t0: int | None = None
         self._next: int | None = None
         self.updates = 0
@@ -86,16 +92,18 @@ class WakeSimNode(Node):
                                f'hot-wires, update every {self.core.dt * 1e3:.0f} ms of rig time')
 
     def _on_rotor(self, msg: RotorState) -> None:
-        if not (math.isfinite(msg.thrust) and math.isfinite(msg.hub_velocity)) or (
-                not self._gates['rotor'].check(stamp_to_ns(msg.header.stamp))):
+        if not (abs(msg.thrust) <= self._max_thrust and abs(msg.hub_velocity) <= self._max_speed
+                and self._gates['rotor'].check(stamp_to_ns(msg.header.stamp))):  # NaN fails
             self.rejected += 1
             return
         self._thrust, self._hub_velocity = msg.thrust, msg.hub_velocity
 
     def _on_joints(self, prefix: str, msg: JointState) -> None:
         stamp = stamp_to_ns(msg.header.stamp)
-        if msg.name != self._joints[prefix] or len(msg.position) != 2 or not all(
-                math.isfinite(v) for v in msg.position) or not self._gates[prefix].check(stamp):
+        if msg.name != self._joints[prefix] or len(msg.position) != 2 or not (
+                abs(msg.position[0]) <= MAX_ABS_POSITION[0]
+                and abs(msg.position[1]) <= MAX_ABS_POSITION[1]  # NaN fails too
+                and self._gates[prefix].check(stamp)):
             self.rejected += 1
             return
         self._q[prefix] = (msg.position[0], msg.position[1])
