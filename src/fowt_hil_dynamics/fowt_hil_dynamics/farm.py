@@ -16,6 +16,7 @@ Ctrl-C (SIGINT) or SIGTERM stops the whole graph cleanly. One log per process in
 from __future__ import annotations
 
 import argparse
+import array
 import copy
 import datetime
 import json
@@ -173,7 +174,10 @@ class FarmRun:
         self.events: list[dict] = []
         self._rig_time: dict[str, int] = {}
         self._rig_status: dict[str, object] = {}
-        self._latency: dict[str, list] = {p: [] for p in self.prefixes}
+        # per turbine: the status windows' p50 (s) and [sum of count x p99, sum of counts], kept
+        # compact: a long run gets 20 status messages a second
+        self._latency_p50 = {p: array.array('d') for p in self.prefixes}
+        self._latency_p99 = {p: [0.0, 0] for p in self.prefixes}
         self._t_start = time.monotonic()
 
     # --- processes -----------------------------------------------------------------------------
@@ -300,20 +304,22 @@ class FarmRun:
         self._rig_time[prefix] = stamp_to_ns(msg.header.stamp)
         self._rig_status[prefix] = msg
         if msg.latency_window:
-            self._latency[prefix].append((msg.latency_window, msg.latency_p50, msg.latency_p99))
+            self._latency_p50[prefix].append(msg.latency_p50)
+            weighted = self._latency_p99[prefix]
+            weighted[0] += msg.latency_window * msg.latency_p99
+            weighted[1] += msg.latency_window
 
     def loop_health(self) -> dict:
         """Per turbine: latency p50 (median of the windows' medians) and p99 (count-weighted
         mean of the windows' p99) in ms, and the rig's counters, from /wtN/rig/status."""
         health = {}
         for prefix in self.prefixes:
-            windows = self._latency[prefix]
+            p50s = self._latency_p50[prefix]
             status = self._rig_status.get(prefix)
-            if not windows or status is None:
+            if not p50s or status is None:
                 continue
-            counts = [w[0] for w in windows]
-            p50 = sorted(w[1] for w in windows)[len(windows) // 2]
-            p99 = sum(w[0] * w[2] for w in windows) / sum(counts)
+            p50 = sorted(p50s)[len(p50s) // 2]
+            p99 = self._latency_p99[prefix][0] / self._latency_p99[prefix][1]
             health[prefix] = {
                 'latency_p50_ms': round(p50 * 1e3, 3), 'latency_p99_ms': round(p99 * 1e3, 3),
                 'samples': status.samples, 'samples_unanswered': status.samples_unanswered,
