@@ -86,7 +86,7 @@ def test_wake_and_rigs_reject_malformed_inputs(launcher, ros_node):
     inflow = {'wt1': [], 'wt2': []}
     for p in inflow:
         ros_node.create_subscription(Inflow, f'/{p}/inflow', lambda m, p=p: inflow[p].append(
-            (time.monotonic(), m.rotor_effective_speed, m.hub_speed)), STATUS_QOS)
+            (time.monotonic(), m)), STATUS_QOS)
     counters = {}
     ros_node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: counters.update(
         (s.name, {v.key: v.value for v in s.values}) for s in m.status), STATUS_QOS)
@@ -104,7 +104,7 @@ def test_wake_and_rigs_reject_malformed_inputs(launcher, ros_node):
         inputs[f'/{p}/robot/command'] = Input(JointState, SAMPLE_QOS, ('q0', 'q1', 'v0', 'v1'),
                                               joints=joints)
         inputs[f'/{p}/inflow'] = Input(Inflow, STATUS_QOS, ('u',))
-    before = np.mean([u for _, u, _ in inflow['wt1'][-200:]])
+    before = np.mean([m.rotor_effective_speed for _, m in inflow['wt1'][-200:]])
     fuzzer = Fuzzer(inputs, lambda: time.time_ns() // 1_000_000 * 1_000_000, 8000, 1500.0)
     t_start = time.monotonic()
     fuzzer.start()
@@ -122,7 +122,11 @@ def test_wake_and_rigs_reject_malformed_inputs(launcher, ros_node):
         counted = sum(int(rig[k]) for k in ('commands_rejected', 'commands_unmatched',
                                             'inflow_rejected'))
         assert counted == sent[f'/{p}/robot/command'] + sent[f'/{p}/inflow'], (p, rig)
-    during = [(u, h) for t, u, h in inflow['wt1'] if t_start <= t <= t_end]
-    assert len(during) > 100 and all(math.isfinite(u) and math.isfinite(h) for u, h in during)
-    assert np.mean([u for u, _ in during]) == pytest.approx(before, rel=0.02)
-    assert all(math.isfinite(u) for _, u, _ in inflow['wt2'])
+    genuine = {p: [(t, m) for t, m in inflow[p] if not fuzzer.is_fuzz(f'/{p}/inflow', m)]
+               for p in inflow}  # this test's subscriptions also get the fuzz
+    during = [m for t, m in genuine['wt1'] if t_start <= t <= t_end]
+    assert len(during) > 100
+    assert all(math.isfinite(m.rotor_effective_speed) and math.isfinite(m.hub_speed)
+               for m in during)
+    assert np.mean([m.rotor_effective_speed for m in during]) == pytest.approx(before, rel=0.02)
+    assert all(math.isfinite(m.rotor_effective_speed) for _, m in genuine['wt2'])
