@@ -106,11 +106,10 @@ def faults(tmp_path_factory, cache):
     tmp = tmp_path_factory.mktemp('faults')
     (tmp / 'faults.yaml').write_text(yaml.safe_dump(SCENARIO))
     out = tmp / 'run'
-    logs = []
     run = FarmRun(load_scenario(str(tmp / 'faults.yaml')), out, 'per_node', str(cache),
-                  record=True, analyse=False, log=logs.append)
+                  record=True, analyse=False, log=print)
     shm_before = process.shm_snapshot()
-    result = {'out': out, 'logs': logs, 'shm_before': shm_before}
+    result = {'shm_before': shm_before}
     try:
         run.start_graph()
         hil_status = {p: [] for p in run.prefixes}
@@ -175,7 +174,6 @@ def faults(tmp_path_factory, cache):
         result['rig_kill_detected_s'] = time.monotonic() - killed
         result['watchdog_status'] = next(s for s in hil_status['wt1'][n0:]
                                          if s.fault_flags & HilStatus.FAULT_WATCHDOG)
-        result['alive_at_end'] = [p.name for p in run.procs if p.report is None and p.alive()]
     finally:
         result['code'] = run.finish(0)
     result['bag'] = out / 'bag'

@@ -206,15 +206,15 @@ class FarmRun:
                     'poll_period': TURBINE_RECORDER_POLL_S}}
             self._params_file(prefix).write_text(yaml.safe_dump(content, sort_keys=False))
 
-    def start_nodes(self, prefix: str, nodes: list[str]) -> None:
+    def start_nodes(self, prefix: str, nodes: list[str], env: dict | None = None) -> None:
         ros = process.ros_args(namespace=f'/{prefix}', params_file=self._params_file(prefix))
         if self.layout == 'per_turbine':
             exe = process.resolve_executable('node_container')
             self._start(f'{prefix}_{"+".join(nodes)}',
-                        [exe, '--nodes', *(NODE_CLASSES[n] for n in nodes), *ros])
+                        [exe, '--nodes', *(NODE_CLASSES[n] for n in nodes), *ros], env)
         else:
             for node in nodes:
-                self._start(f'{prefix}_{node}', [process.resolve_executable(node), *ros])
+                self._start(f'{prefix}_{node}', [process.resolve_executable(node), *ros], env)
 
     def restart_node(self, prefix: str, node: str, timeout: float = 30.0) -> None:
         """Start a node of ``per_node`` again after its process died (its log goes on), and wait
@@ -232,9 +232,7 @@ class FarmRun:
             DiagnosticArray, names.DIAGNOSTICS,
             lambda m: heard.extend(s for s in m.status if s.name == f'{prefix}/{node}'),
             STATUS_QOS)
-        ros = process.ros_args(namespace=f'/{prefix}', params_file=self._params_file(prefix))
-        self._start(f'{prefix}_{node}', [process.resolve_executable(node), *ros],
-                    env={'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'})
+        self.start_nodes(prefix, [node], env={'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'})
         try:
             deadline = time.monotonic() + timeout
             while not heard:
