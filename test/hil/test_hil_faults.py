@@ -290,9 +290,10 @@ def test_nothing_non_finite_and_no_command_beyond_the_limits_downstream(faults, 
 def test_the_fuzzed_loop_follows_the_clean_reference(faults, bag):
     """During and after the fuzz, WT2's closed-loop decay is as close to the offline reference
     simulation (open loop, no noise) as WT1's, the clean run in the same graph: its RMS
-    difference is at most 1.25 x WT1's + 0.1 % of the motion's RMS. Two clean loops differ from
-    the reference by their load cells' noise (about 0.3 mrad of pitch, measured flat over the
-    decay: 3 % of the pitch RMS); one accepted fuzz value would be 1e3 N or a stale sample."""
+    difference is at most WT1's + 0.5 % of the motion's RMS. A clean loop differs from the
+    reference by its load cell's noise and tare: measured over runs 0.28-0.63 % (surge) and
+    2.6-3.0 % (pitch), so two clean loops differ by up to ~0.35 points; one accepted fuzz value
+    would be 1e3 N or a stale sample."""
     release = {e['turbine']: e['stamp_ns'] for e in faults['events'] if e['event'] == 'release'}
     n = round(RECORD * 1000)
     reference = decay_records({'ref': load_floater()}, scaling.to_full(RECORD, 'time'),
@@ -314,7 +315,7 @@ def test_the_fuzzed_loop_follows_the_clean_reference(faults, bag):
         print(f'{name}: RMS difference to the offline reference, clean WT1 '
               f'{100 * rms["wt1", name]:.2f} %, fuzzed WT2 {100 * rms["wt2", name]:.2f} %')
         assert rms['wt1', name] < 0.05, 'the clean loop itself is off'
-        assert rms['wt2', name] <= 1.25 * rms['wt1', name] + 0.001, name
+        assert rms['wt2', name] <= rms['wt1', name] + 0.005, name
 
 
 def _commands(bag, prefix, start, end):
