@@ -86,7 +86,7 @@ def test_failing_test_leaves_nothing_behind(tmp_path, ignore_sigint):
     assert 'deliberate failure' in result.stdout
     assert 'node log: inner_echo_node' in result.stdout, 'logs must be attached to the failure'
     if ignore_sigint:
-        assert 'needed SIGKILL' in result.stdout + result.stderr
+        assert 'needed SIGABRT' in result.stdout + result.stderr
     assert len(pids) == 1
     assert not _pid_alive(pids[0])
     leftover = proc.shm_snapshot() - before

@@ -1,5 +1,6 @@
 """Issue 10, item 6: SIGINT or SIGTERM to the scenario runner stops every process of the graph
-within 5 s, leaves no process and no Fast DDS shared-memory file, and leaves finalised bags."""
+within 5 s, leaves no process and no Fast DDS shared-memory file, and leaves finalised bags; a
+node whose shutdown hangs ends itself within that bound."""
 import json
 import signal
 import sys
@@ -7,10 +8,12 @@ import time
 
 import psutil
 import pytest
+from fowt_test_utils import TEST_NODES
 from rosbags.rosbag2 import Reader
 
 from fowt_hil_dynamics import bagio, process
 from fowt_hil_dynamics.analysis.data import bag_set
+from fowt_hil_dynamics.rosutil import EXIT_DEADLINE_S
 
 pytestmark = pytest.mark.graph
 STOP_BOUND_S = 5.0
@@ -68,3 +71,21 @@ def test_a_signal_to_the_runner_stops_the_graph_and_finalises_the_bag(tmp_path, 
             assert decoded == {c.topic for c in reader.connections if c.msgcount}
     assert counts.get('/wt1/robot/command', 0) > 1000 and counts.get('/wt2/aero/wrench', 0) > 1000
     assert counts.get('/hil/phase', 0) >= 1
+
+
+def test_a_node_that_hangs_in_shutdown_ends_itself_with_its_stacks_in_the_log(launcher, ros_node):
+    """The exit deadline of run_nodes: a shutdown that never returns is cut off after
+    EXIT_DEADLINE_S with every thread's stack in the log and exit code 1, before a supervisor's
+    5 s SIGINT grace runs out."""
+    node = launcher.start(str(TEST_NODES / 'commander_node.py'), namespace='/wt1',
+                          params={'hang_in_shutdown': True})
+    launcher.wait_for_nodes(ros_node, [('test_commander', '/wt1')])
+    sent = time.monotonic()
+    node.send(signal.SIGINT)
+    while node.alive() and time.monotonic() - sent < 3 * EXIT_DEADLINE_S:
+        time.sleep(0.02)
+    ended_in = time.monotonic() - sent
+    log = node.log_text()
+    assert EXIT_DEADLINE_S <= ended_in < STOP_BOUND_S, f'ended after {ended_in:.2f} s\n{log}'
+    assert node.returncode == 1, log
+    assert 'Timeout' in log and 'in shutdown' in log, log  # the hung frame, named

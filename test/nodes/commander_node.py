@@ -4,8 +4,10 @@ Parameters: ``trigger`` (``joint_states``: answer each rig sample as it arrives;
 when the force estimator's output for that sample arrives, so a lockstep rig is paced by the
 estimator as in the full loop), ``delay`` (s, a deliberate wait before answering),
 ``hold_x``/``hold_pitch`` (the set-point, m and rad), ``samples`` (stop answering after that many,
-0 = never), ``record`` (path: writes the stamps it saw, one per line, at shutdown).
+0 = never), ``record`` (path: writes the stamps it saw, one per line, at shutdown),
+``hang_in_shutdown`` (never return from ``shutdown()``: exercises the exit deadline).
 """
+import threading
 import time
 
 from geometry_msgs.msg import WrenchStamped
@@ -25,6 +27,7 @@ class Commander(Node):
                      self.declare_parameter('hold_pitch', 0.0, d).value)
         self.limit = self.declare_parameter('samples', 0, d).value
         self.record = self.declare_parameter('record', '', d).value
+        self.hang = self.declare_parameter('hang_in_shutdown', False, d).value
         trigger = self.declare_parameter('trigger', 'joint_states', d).value
         prefix = self.get_namespace().strip('/')
         self.names = [f'{prefix}_surge', f'{prefix}_pitch']
@@ -52,6 +55,8 @@ class Commander(Node):
         if self.record:
             with open(self.record, 'w') as f:
                 f.write('\n'.join(map(str, self.stamps)))
+        if self.hang:
+            threading.Event().wait()
 
 
 if __name__ == '__main__':

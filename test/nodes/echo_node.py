@@ -6,7 +6,7 @@ Parameters (declared with descriptors, like the project's nodes):
   request field of the same name, sets ``success`` and puts the hex of the serialized request in
   ``message``, so the caller can check every request field that crossed DDS.
 - ``label`` (string) and ``gain`` (double in [0, 10]): only for checking parameter files.
-- ``ignore_sigint`` (bool): ignore SIGINT and SIGTERM (to exercise the SIGKILL path).
+- ``ignore_sigint`` (bool): ignore SIGINT and SIGTERM (exercises the forced stop).
 """
 import importlib
 import signal

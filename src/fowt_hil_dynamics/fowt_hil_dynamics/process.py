@@ -1,8 +1,10 @@
 """Plain-process management for the graph: start nodes by entry point, stop them by PID, clean up.
 
 Used by the scenario runner (scripts/run_farm.sh) and by the test harness, so both stop nodes the
-same way: SIGINT (rclpy's clean shutdown), then SIGTERM, then SIGKILL, each after a grace period,
-with a report of what it took. No rclpy import here.
+same way: SIGINT (rclpy's clean shutdown), then SIGTERM, then SIGABRT, then SIGKILL, each after a
+grace period, with a report of what it took. SIGABRT is there for the diagnosis: a node (which
+enables :mod:`faulthandler`) writes every thread's Python stack to its log before it dies, so a
+process that hangs in shutdown shows where. No rclpy import here.
 
 Fast DDS leaves shared-memory files in /dev/shm when a participant dies without cleaning up
 (SIGKILL). :func:`shm_snapshot` and :func:`remove_stale_shm` remove only files that appeared after
@@ -21,6 +23,8 @@ from typing import Mapping, Sequence
 
 SHM_DIR = Path('/dev/shm')
 _SHM_PATTERNS = ('fastrtps_*', 'sem.fastrtps_*', 'fastdds_*', 'sem.fastdds_*')
+ABORT_TIMEOUT_S = 2.0
+"""s a process gets to write its stack dump after SIGABRT before SIGKILL."""
 
 
 def ros_args(namespace: str | None = None, params_file: str | os.PathLike | None = None,
@@ -126,7 +130,8 @@ class ManagedProcess:
             os.kill(self.pid, sig)
 
     def stop(self, sigint_timeout: float = 5.0, sigterm_timeout: float = 3.0) -> StopReport:
-        """Stop by PID: SIGINT, then SIGTERM, then SIGKILL; each step waits for its timeout."""
+        """Stop by PID: SIGINT, then SIGTERM, then SIGABRT (stack dump), then SIGKILL; each step
+        waits for its timeout."""
         if self.report is not None:
             return self.report
         t0 = time.monotonic()
@@ -134,6 +139,7 @@ class ManagedProcess:
         if self._popen is not None:
             for sig, timeout in ((signal.SIGINT, sigint_timeout),
                                  (signal.SIGTERM, sigterm_timeout),
+                                 (signal.SIGABRT, ABORT_TIMEOUT_S),
                                  (signal.SIGKILL, 5.0)):
                 if self._popen.poll() is not None:
                     break
@@ -157,7 +163,7 @@ class ManagedProcess:
 def stop_all(processes: Sequence[ManagedProcess], sigint_timeout: float = 5.0,
              sigterm_timeout: float = 3.0) -> list[StopReport]:
     """Stop several processes at once: SIGINT to all first, so the graph winds down together;
-    whoever is still running after ``sigint_timeout`` gets SIGTERM, then SIGKILL."""
+    whoever is still running after ``sigint_timeout`` gets SIGTERM, then SIGABRT, then SIGKILL."""
     t0 = time.monotonic()
     signalled = []
     for proc in processes:

@@ -237,8 +237,12 @@ class RecorderNode(Node):
             log.info(f'  {topic}: {count}')
 
 
+RECORDER_EXIT_DEADLINE_S = 8.0
+"""s to finalise the bag after SIGINT (the farm runner gives the recorder 10 s)."""
+
+
 def main(args=None) -> int:
-    return run_node(RecorderNode, args)
+    return run_node(RecorderNode, args, exit_deadline=RECORDER_EXIT_DEADLINE_S)
 
 
 if __name__ == '__main__':

@@ -17,6 +17,7 @@ from __future__ import annotations
 import collections
 import ctypes
 import dataclasses
+import faulthandler
 import heapq
 import math
 import os
@@ -686,22 +687,31 @@ def _ros_arguments_problem(argv: Sequence[str], exc: Exception) -> str:
     return f'invalid ROS arguments: {text}'
 
 
-def run_node(factory: Callable[[], Any], args=None) -> int:
+EXIT_DEADLINE_S = 4.0
+"""s from the end of the spin to the end of the process: within the 5 s a supervisor (the farm
+runner, ``ros2 launch``) gives SIGINT before it escalates."""
+
+
+def run_node(factory: Callable[[], Any], args=None, exit_deadline: float = EXIT_DEADLINE_S) -> int:
     """Standard ``main`` of one node: :func:`run_nodes` with a single factory."""
-    return run_nodes([factory], args)
+    return run_nodes([factory], args, exit_deadline)
 
 
-def run_nodes(factories: Sequence[Callable[[], Any]], args=None) -> int:
+def run_nodes(factories: Sequence[Callable[[], Any]], args=None,
+              exit_deadline: float = EXIT_DEADLINE_S) -> int:
     """Create nodes in one process, spin them on one executor, shut down cleanly.
 
     SIGINT and SIGTERM end the spin; each node's ``shutdown()`` (if any: stop its own threads)
     and then its ``sample_loop`` (if any) stop while the context is still valid, then the nodes
-    and the context go down, so no thread ever publishes into a dead context. A
+    and the context go down, so no thread ever publishes into a dead context. A process still
+    alive ``exit_deadline`` seconds after the spin ended (a hang in shutdown, e.g. in the DDS
+    layer) writes every thread's stack to its log and exits with code 1 (:mod:`faulthandler`). A
     :class:`ConfigurationError` in a factory is logged as one line naming the problem and gives
     exit code 2, as do ROS arguments rclpy refuses (a params file that does not exist or does not
     parse); a dead 1 kHz thread gives exit code 1.
     """
     argv = list(sys.argv if args is None else args)
+    faulthandler.enable()  # on SIGABRT (before SIGKILL) or a crash: every thread's stack to the log
     try:
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except _rclpy.RCLError as exc:
@@ -729,6 +739,8 @@ def run_nodes(factories: Sequence[Callable[[], Any]], args=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        # armed to the end of the process (interpreter exit included), never cancelled
+        faulthandler.dump_traceback_later(exit_deadline, exit=True)
         for node in reversed(nodes):
             shutdown = getattr(node, 'shutdown', None)
             if shutdown is not None:
