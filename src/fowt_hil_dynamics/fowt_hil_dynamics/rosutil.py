@@ -18,6 +18,7 @@ import collections
 import ctypes
 import dataclasses
 import faulthandler
+import gc
 import heapq
 import math
 import os
@@ -731,6 +732,11 @@ def run_nodes(factories: Sequence[Callable[[], Any]], args=None,
         for factory in factories:
             nodes.append(factory())
             executor.add_node(nodes[-1])
+        # The start-up objects (modules, nodes, models) live as long as the process: out of the
+        # collector's sight, a full collection no longer walks them all and stalls the 1 kHz
+        # loop for tens of milliseconds (measured 70 ms before).
+        gc.collect()
+        gc.freeze()
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
     except ConfigurationError as exc:
