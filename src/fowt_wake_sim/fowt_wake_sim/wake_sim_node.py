@@ -5,9 +5,8 @@ measured surge/pitch (``/wtN/robot/joint_states``), never the controller's estim
 WT1's rig: each time WT1's encoder stamps pass the next ``time_step`` grid point it advances the
 flow to that stamp and publishes ``/wt1/inflow`` (free stream), ``/wt2/inflow`` (the wake of WT1
 over WT2's disk at WT2's actual position) and ``/tunnel/probes`` (virtual hot-wires), all stamped
-with that rig stamp. The 1 kHz encoder streams and the rotor state are taken in batches every
-half time step (the flow needs them by stamp, not at once), which spares the process a wake-up
-per message.
+with that rig stamp. The 1 kHz encoder streams are taken in batches every half time step (the
+flow needs them by stamp, not at once), which spares the process a wake-up per message.
 Inputs with non-finite or implausible values (a thrust beyond 10 x the model's largest, a hub
 speed beyond 10 x the free stream, a robot beyond 1 m or 1 rad), wrong joint names or lengths,
 or stale or far stamps (:class:`~fowt_hil_dynamics.stamps.StampGate`, one per input) are
@@ -80,12 +79,10 @@ class WakeSimNode(Node):
             probe = Probe(name=name)
             probe.position.x, probe.position.y, probe.position.z = pos
             self._probes.probes.append(probe)
+        self.create_subscription(RotorState, f'/wt1/{names.ROTOR_STATE}', self._on_rotor,
+                                 STATUS_QOS)
         self.diagnostics = DiagnosticsReporter(self, 'wake_sim', self._diagnose)
         self.sample_loop = SampleLoop(self)
-        # taken in batches in the loop thread, like the positions it is used with (an executor
-        # wake-up per message costs more than the message)
-        self.sample_loop.add_subscription(RotorState, f'/wt1/{names.ROTOR_STATE}', self._on_rotor,
-                                          qos=STATUS_QOS, poll_period=self.core.dt / 2)
         for prefix in ('wt1', 'wt2'):
             self.sample_loop.add_subscription(
                 JointState, f'/{prefix}/{names.ROBOT_JOINT_STATES}',
