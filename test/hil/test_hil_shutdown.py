@@ -40,8 +40,7 @@ def test_a_signal_to_the_runner_stops_the_graph_and_finalises_the_bag(tmp_path, 
         assert len(children) >= 3  # the graph is up: recorder and the turbines' processes
         sent = time.monotonic()
         farm.send(signum)
-        while farm.alive() and time.monotonic() - sent < 30:
-            time.sleep(0.05)
+        farm.wait(30.0)
         stopped_in = time.monotonic() - sent
     finally:
         farm.stop(sigint_timeout=30.0)
@@ -82,8 +81,7 @@ def test_a_node_that_hangs_in_shutdown_ends_itself_with_its_stacks_in_the_log(la
     launcher.wait_for_nodes(ros_node, [('test_commander', '/wt1')])
     sent = time.monotonic()
     node.send(signal.SIGINT)
-    while node.alive() and time.monotonic() - sent < 3 * EXIT_DEADLINE_S:
-        time.sleep(0.02)
+    node.wait(3 * EXIT_DEADLINE_S)
     ended_in = time.monotonic() - sent
     log = node.log_text()
     assert EXIT_DEADLINE_S <= ended_in < STOP_BOUND_S, f'ended after {ended_in:.2f} s\n{log}'

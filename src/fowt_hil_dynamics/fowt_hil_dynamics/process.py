@@ -124,6 +124,14 @@ class ManagedProcess:
             return ''
         return text[-max_chars:]
 
+    def wait(self, timeout: float) -> bool:
+        """Wait up to ``timeout`` s for the process to end; True when it has."""
+        try:
+            self._popen.wait(timeout)
+        except subprocess.TimeoutExpired:
+            return False
+        return True
+
     def send(self, sig: int) -> None:
         """Send a signal to the process (by PID), if it still runs."""
         if self.alive():
