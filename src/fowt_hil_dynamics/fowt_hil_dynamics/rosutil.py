@@ -340,6 +340,7 @@ class _ProcessLoop:
         self._subs: list[_Subscription] = []
         self._polled: list[_Subscription] = []
         self._local: dict[str, tuple[_Subscription, ...]] = {}
+        self._raw_topics: frozenset[str] = frozenset()
         self._owners: set = set()
         self._queue: collections.deque = collections.deque()
         self._timers: list[_Timer] = []
@@ -408,14 +409,20 @@ class _ProcessLoop:
         it takes the DDS copy, whose bytes are exactly what the wire carries (rclpy's own
         serialize_message pads the end, which strict CDR readers refuse)."""
         local: dict[str, list[_Subscription]] = {}
+        raw_topics = set()
         for entry in (*self._subs, *self._polled):
-            if not entry.raw:
+            if entry.raw:
+                raw_topics.add(entry.sub.topic_name)
+            else:
                 local.setdefault(entry.sub.topic_name, []).append(entry)
         self._local = {topic: tuple(entries) for topic, entries in local.items()}
+        self._raw_topics = frozenset(raw_topics)
         self._changed = True
 
-    def local_subscriptions(self, topic: str) -> tuple[_Subscription, ...]:
-        return self._local.get(topic, ())
+    def local_subscriptions(self, topic: str) -> tuple[tuple[_Subscription, ...], bool]:
+        """The subscriptions of ``topic`` served directly, and whether a raw one (a recorder)
+        reads it in this process too."""
+        return self._local.get(topic, ()), topic in self._raw_topics
 
     def deliver(self, entries: tuple[_Subscription, ...], msg) -> None:
         queue = self._queue
@@ -549,24 +556,44 @@ def _name_os_thread(name: bytes) -> None:
 class SamplePublisher:
     """Publisher of a 1 kHz topic: DDS for the rest of the graph and in-process delivery to the
     subscriptions of the same process (see :class:`_ProcessLoop`). ``publish`` hands the message
-    over: the caller must not modify it afterwards (make a new one per sample)."""
+    over: the caller must not modify it afterwards (make a new one per sample).
 
-    def __init__(self, publisher, loop: _ProcessLoop | None):
+    DDS is skipped only while every matched reader is an in-process subscription served
+    directly; a recorder in the process (a raw subscription) always gets the DDS message, so
+    its bag does not depend on how the matched readers are counted. Each change of that
+    decision is logged with the counts behind it."""
+
+    def __init__(self, publisher, loop: _ProcessLoop | None, logger=None):
         self.publisher = publisher
         self.topic_name = publisher.topic_name
         self._loop = loop
+        self._logger = logger
+        self._to_dds: bool | None = None
 
     def publish(self, msg) -> None:
-        local = self._loop.local_subscriptions(self.topic_name) if self._loop else ()
+        local, recorded = (self._loop.local_subscriptions(self.topic_name) if self._loop
+                           else ((), False))
         if not local:
             self.publisher.publish(msg)
             return
-        if self.publisher.get_subscription_count() > len(local):  # readers outside the process
+        matched = self.publisher.get_subscription_count()
+        to_dds = recorded or matched > len(local)  # readers outside the loop's direct delivery
+        if to_dds is not self._to_dds:
+            self._log_decision(to_dds, matched, len(local), recorded)
+        if to_dds:
             stamp = stamp_to_ns(msg.header.stamp)
             for entry in local:
                 entry.expect_copy(stamp)
             self.publisher.publish(msg)
         self._loop.deliver(local, msg)
+
+    def _log_decision(self, to_dds: bool, matched: int, local: int, recorded: bool) -> None:
+        self._to_dds = to_dds
+        if self._logger is not None:
+            self._logger.info(
+                f'{self.topic_name}: DDS publishing {"on" if to_dds else "off"} ({matched} '
+                f'matched readers, {local} served in-process'
+                f'{", a recorder in the process" if recorded else ""})')
 
 
 class SampleLoop:
@@ -628,7 +655,8 @@ class SampleLoop:
             entry.take_all()
 
     def create_publisher(self, msg_type, topic: str, qos=SAMPLE_QOS) -> SamplePublisher:
-        return SamplePublisher(self._node.create_publisher(msg_type, topic, qos), self._loop)
+        return SamplePublisher(self._node.create_publisher(msg_type, topic, qos), self._loop,
+                               self._node.get_logger())
 
     def call_at(self, deadline_ns: int, callback: Callable) -> _Timer:
         if self._loop is None:

@@ -1,0 +1,94 @@
+"""The in-process 1 kHz path (rosutil.SampleLoop), nodes sharing one process as in the
+per_turbine layout: a subscriber served directly gets every sample exactly once (its DDS copy is
+dropped), and a recorder in the same process gets every sample as DDS bytes whatever the writer
+reports as its matched readers."""
+import threading
+import time
+
+import pytest
+import rclpy
+from sensor_msgs.msg import JointState
+
+from fowt_hil_dynamics.rosutil import SampleLoop, cdr_stamp_ns, set_stamp
+
+N_SAMPLES = 400
+TOPIC = '/loop_test/platform/joint_states'
+
+
+class _Graph:
+    """A publishing node, a subscribing node and a recording node in one rclpy context."""
+
+    def __init__(self, context):
+        self.nodes = [rclpy.create_node(n, context=context)
+                      for n in ('loop_pub', 'loop_sub', 'loop_rec')]
+        self.loops = [SampleLoop(node) for node in self.nodes]
+        self.direct: list[int] = []
+        self.recorded: list[int] = []
+        self.all_in = threading.Event()
+        self.pub = self.loops[0].create_publisher(JointState, TOPIC)
+        self.loops[1].add_subscription(JointState, TOPIC, self._on_direct)
+        self.loops[2].add_subscription(JointState, TOPIC, self._on_recorded, raw=True,
+                                       poll_period=0.004)
+        for loop in self.loops:
+            loop.start()
+
+    def _on_direct(self, msg) -> None:
+        self.direct.append(msg.header.stamp.nanosec)
+        self._check()
+
+    def _on_recorded(self, data: bytes) -> None:
+        self.recorded.append(cdr_stamp_ns(data))
+        self._check()
+
+    def _check(self) -> None:
+        if len(self.direct) >= N_SAMPLES and len(self.recorded) >= N_SAMPLES:
+            self.all_in.set()
+
+    def wait_matched(self, count: int, timeout: float = 10.0) -> None:
+        deadline = time.monotonic() + timeout
+        while self.pub.publisher.get_subscription_count() < count:
+            assert time.monotonic() < deadline, 'the in-process readers never matched'
+            time.sleep(0.01)
+
+    def publish_samples(self) -> None:
+        """N_SAMPLES samples at ~1 kHz, stamps 1..N ns, then 0.5 s for late DDS copies."""
+        for k in range(1, N_SAMPLES + 1):
+            msg = JointState(name=['surge', 'pitch'], position=[0.0, 0.0], velocity=[0.0, 0.0])
+            set_stamp(msg.header.stamp, k)
+            self.pub.publish(msg)
+            time.sleep(0.001)
+        self.all_in.wait(10.0)
+        time.sleep(0.5)
+
+    def close(self) -> None:
+        for loop in self.loops:
+            loop.stop()
+        for node in self.nodes:
+            node.destroy_node()
+
+
+@pytest.fixture
+def graph(ros_context):
+    built = _Graph(ros_context)
+    try:
+        yield built
+    finally:
+        built.close()
+
+
+def test_a_direct_subscriber_gets_each_sample_once_and_the_recorder_all(graph):
+    graph.wait_matched(2)
+    graph.publish_samples()
+    expected = list(range(1, N_SAMPLES + 1))
+    assert graph.direct == expected
+    assert graph.recorded == expected
+
+
+def test_the_recorder_gets_every_sample_when_the_writer_undercounts_its_readers(graph):
+    """A writer that reports only the direct subscriber as matched (a reader whose match is
+    late or lost) must not keep the in-process recorder from its samples."""
+    graph.wait_matched(2)
+    graph.pub.publisher.get_subscription_count = lambda: 1
+    graph.publish_samples()
+    assert graph.direct == list(range(1, N_SAMPLES + 1))
+    assert graph.recorded == list(range(1, N_SAMPLES + 1))
