@@ -30,10 +30,13 @@ PARAMETERS: dict[str, ParamSpec] = {
     'upstream_extent_d': ParamSpec(float, 'field start upstream of WT1 (D)', 0.0, 20.0),
     'wake_length_d': ParamSpec(float, 'wake tracked this far behind WT1 (D)', 1.0, 50.0),
     'ct_max': ParamSpec(float, 'upper clip of the thrust coefficient', 0.0, 0.99),
-    'wake_alpha': ParamSpec(float, 'near-wake length coefficient alpha', 0.0, 5.0),
-    'wake_beta': ParamSpec(float, 'near-wake length coefficient beta', 1e-3, 5.0),
+    'wake_alpha': ParamSpec(float, 'near-wake length: alpha of the ambient-turbulence term',
+                            0.0, 5.0),
+    'wake_beta': ParamSpec(float, 'near-wake length: beta of the wake-added (shear) turbulence '
+                           'term', 1e-3, 5.0),
     'wake_ka': ParamSpec(float, 'far-wake growth k = ka TI + kb: ka', 0.0, 5.0),
-    'wake_kb': ParamSpec(float, 'far-wake growth k = ka TI + kb: kb', 0.0, 1.0),
+    'wake_kb': ParamSpec(float, 'far-wake growth k = ka TI + kb: kb, the growth without '
+                         'ambient turbulence', 0.0, 1.0),
     'near_wake_lobe_radius_d': ParamSpec(float, 'double-Gaussian lobe radius at the rotor (D)',
                                                 0.0, 0.5),
     'near_wake_lobe_width_d': ParamSpec(float, 'lobe standard deviation at the rotor (D)',

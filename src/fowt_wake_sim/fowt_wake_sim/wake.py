@@ -19,8 +19,16 @@ C(s) conserves the momentum deficit, rho int u (U - u) dA = T: C M - C^2 N = Ct 
 the closed-form area integrals of f and f^2 / (2 pi); where the near-wake lobes are too narrow
 to carry it the discriminant is clipped at zero, as FLORIS clips its own.
 
-The wake grows with the turbulence intensity TI of the emitting rotor's inflow (x0 and k above),
-which for a rotor in another wake includes that wake's added turbulence (FLORIS convention).
+Expansion by ambient plus wake-added turbulence: the lobes merge (up to x0) at the rate
+4 alpha TI + 2 beta (1 - sqrt(1 - Ct)), the ambient turbulence of the emitting rotor's inflow plus
+the turbulence the wake's own shear layer adds (Bastankhah & Porte-Agel 2016, after Lissaman
+1979 and Vermeulen 1980; 2 beta (1 - sqrt(1 - Ct)) = 4 beta a grows with the induction like the
+added turbulence below, and follows each plane's Ct); the far wake grows at k = ka TI + kb, kb
+being what is left without ambient turbulence (Niayifar & Porte-Agel 2016).  For a rotor in
+another wake TI includes that wake's added turbulence (FLORIS convention).  The added turbulence
+below is not put into TI a second time: the shear term stands for it, and counting it twice
+(FLORIS's Crespo-Hernandez I_add in TI) brings x0 from 7.5 D down to 3.9 D and puts the mean
+deficit of one plane at 5.75 D and 8 D 32 % and 40 % below FLORIS's.
 
 Convection speed: the mean of the free stream and the wake-centre velocity of momentum theory
 at the end of the near wake, u0 = U_ref sqrt(1 - Ct), in the tunnel frame:
@@ -70,7 +78,9 @@ class DeficitModel:
     def near_wake_length(self, ct: np.ndarray) -> np.ndarray:
         """Far-wake onset x0 (m) of Bastankhah & Porte-Agel (2016)."""
         root = np.sqrt(1.0 - ct)
-        rate = 4.0 * self.alpha * self.ti + 2.0 * self.beta * (1.0 - root)
+        ambient = 4.0 * self.alpha * self.ti
+        wake_added = 2.0 * self.beta * (1.0 - root)  # the wake's shear-generated turbulence
+        rate = ambient + wake_added
         return self.diameter * (1.0 + root) / (np.sqrt(2.0) * np.maximum(rate, 1e-9))
 
     def far_wake_width(self, ct: np.ndarray) -> np.ndarray:

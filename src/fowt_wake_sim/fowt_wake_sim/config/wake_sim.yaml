@@ -23,8 +23,10 @@
     wake_length_d: 10.0                   # wake planes tracked to 10 D behind WT1 (WT2 at 5.75 D)
     # --- wake deficit (FLORIS Gaussian model, Bastankhah & Porte-Agel 2016, REFERENCES.md) -------
     ct_max: 0.96                          # Ct clip: momentum theory (sqrt(1 - Ct)) fails at Ct >= 1
-    wake_alpha: 0.58                      # near-wake length, FLORIS gauss default
-    wake_beta: 0.077                      # near-wake length, FLORIS gauss default
+    wake_alpha: 0.58                      # near-wake length, ambient-turbulence term (FLORIS
+                                          # gauss default)
+    wake_beta: 0.077                      # near-wake length, wake-added (shear-generated)
+                                          # turbulence term (FLORIS gauss default)
     wake_ka: 0.38                         # far-wake growth k = ka TI + kb, FLORIS gauss default
     wake_kb: 0.004                        # (Niayifar & Porte-Agel 2016)
     near_wake_lobe_radius_d: 0.375        # radius of the double-Gaussian lobes at the rotor: 3D/8,
