@@ -1,7 +1,7 @@
 """The in-process 1 kHz path (rosutil.SampleLoop), nodes sharing one process as in the
 per_turbine layout: a subscriber served directly gets every sample exactly once (its DDS copy is
-dropped), and a recorder in the same process gets every sample as DDS bytes whatever the writer
-reports as its matched readers."""
+dropped), and a recorder in the same process or a reader in another participant gets every
+sample whatever the writer reports as its matched readers."""
 import threading
 import time
 
@@ -18,9 +18,12 @@ TOPIC = '/loop_test/platform/joint_states'
 class _Graph:
     """A publishing node, a subscribing node and a recording node in one rclpy context."""
 
-    def __init__(self, context):
-        self.nodes = [rclpy.create_node(n, context=context)
-                      for n in ('loop_pub', 'loop_sub', 'loop_rec')]
+    def __init__(self, context, reader_context=None):
+        """The recording node lives in ``reader_context`` when given (another participant, as
+        a reader in another process), else in ``context`` as a raw (recorder) subscription."""
+        self.nodes = [rclpy.create_node('loop_pub', context=context),
+                      rclpy.create_node('loop_sub', context=context),
+                      rclpy.create_node('loop_rec', context=reader_context or context)]
         self.loops = [SampleLoop(node) for node in self.nodes]
         self.direct: list[int] = []
         self.recorded: list[int] = []
@@ -46,8 +49,9 @@ class _Graph:
 
     def wait_matched(self, count: int, timeout: float = 10.0) -> None:
         deadline = time.monotonic() + timeout
-        while self.pub.publisher.get_subscription_count() < count:
-            assert time.monotonic() < deadline, 'the in-process readers never matched'
+        while (self.pub.publisher.get_subscription_count() < count
+               or self.nodes[0].count_subscribers(TOPIC) < count):
+            assert time.monotonic() < deadline, 'the readers never matched'
             time.sleep(0.01)
 
     def publish_samples(self) -> None:
@@ -76,6 +80,21 @@ def graph(ros_context):
         built.close()
 
 
+@pytest.fixture
+def split_graph(ros_context):
+    """The recording node in a participant of its own."""
+    other = rclpy.Context()
+    rclpy.init(context=other)
+    try:
+        built = _Graph(ros_context, other)
+        try:
+            yield built
+        finally:
+            built.close()
+    finally:
+        other.try_shutdown()
+
+
 def test_a_direct_subscriber_gets_each_sample_once_and_the_recorder_all(graph):
     graph.wait_matched(2)
     graph.publish_samples()
@@ -92,3 +111,14 @@ def test_the_recorder_gets_every_sample_when_the_writer_undercounts_its_readers(
     graph.publish_samples()
     assert graph.direct == list(range(1, N_SAMPLES + 1))
     assert graph.recorded == list(range(1, N_SAMPLES + 1))
+
+
+def test_a_reader_elsewhere_gets_every_sample_when_the_writer_undercounts_its_readers(
+        split_graph):
+    """The same undercount with the recorder in another participant: the graph's count of
+    subscriptions keeps DDS publishing on."""
+    split_graph.wait_matched(2)
+    split_graph.pub.publisher.get_subscription_count = lambda: 1
+    split_graph.publish_samples()
+    assert split_graph.direct == list(range(1, N_SAMPLES + 1))
+    assert split_graph.recorded == list(range(1, N_SAMPLES + 1))

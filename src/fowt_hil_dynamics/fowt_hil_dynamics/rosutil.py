@@ -553,21 +553,29 @@ def _name_os_thread(name: bytes) -> None:
         pass
 
 
+GRAPH_RECOUNT_PUBLISHES = 100
+"""A :class:`SamplePublisher` with subscribers in its process recounts the topic's subscriptions
+in the ROS graph (discovery, ~4 us) every this many publishes (0.1 s at 1 kHz)."""
+
+
 class SamplePublisher:
     """Publisher of a 1 kHz topic: DDS for the rest of the graph and in-process delivery to the
     subscriptions of the same process (see :class:`_ProcessLoop`). ``publish`` hands the message
     over: the caller must not modify it afterwards (make a new one per sample).
 
-    DDS is skipped only while every matched reader is an in-process subscription served
-    directly; a recorder in the process (a raw subscription) always gets the DDS message, so
-    its bag does not depend on how the matched readers are counted. Each change of that
-    decision is logged with the counts behind it."""
+    DDS is skipped only while neither the writer's matched readers nor the subscriptions the
+    graph knows (recounted every ``GRAPH_RECOUNT_PUBLISHES``) outnumber the in-process
+    subscriptions served directly, and never while a recorder (a raw subscription) runs in the
+    process: a reader whose match is late or miscounted still gets every sample. Each change of
+    that decision is logged with the counts behind it."""
 
-    def __init__(self, publisher, loop: _ProcessLoop | None, logger=None):
+    def __init__(self, publisher, loop: _ProcessLoop | None, node):
         self.publisher = publisher
         self.topic_name = publisher.topic_name
         self._loop = loop
-        self._logger = logger
+        self._node = node
+        self._discovered = 0
+        self._until_recount = 0
         self._to_dds: bool | None = None
 
     def publish(self, msg) -> None:
@@ -576,8 +584,12 @@ class SamplePublisher:
         if not local:
             self.publisher.publish(msg)
             return
+        self._until_recount -= 1
+        if self._until_recount < 0:
+            self._until_recount = GRAPH_RECOUNT_PUBLISHES - 1
+            self._discovered = self._node.count_subscribers(self.topic_name)
         matched = self.publisher.get_subscription_count()
-        to_dds = recorded or matched > len(local)  # readers outside the loop's direct delivery
+        to_dds = recorded or max(matched, self._discovered) > len(local)
         if to_dds is not self._to_dds:
             self._log_decision(to_dds, matched, len(local), recorded)
         if to_dds:
@@ -589,11 +601,10 @@ class SamplePublisher:
 
     def _log_decision(self, to_dds: bool, matched: int, local: int, recorded: bool) -> None:
         self._to_dds = to_dds
-        if self._logger is not None:
-            self._logger.info(
-                f'{self.topic_name}: DDS publishing {"on" if to_dds else "off"} ({matched} '
-                f'matched readers, {local} served in-process'
-                f'{", a recorder in the process" if recorded else ""})')
+        self._node.get_logger().info(
+            f'{self.topic_name}: DDS publishing {"on" if to_dds else "off"} ({matched} matched '
+            f'and {self._discovered} discovered readers, {local} served in-process'
+            f'{", a recorder in the process" if recorded else ""})')
 
 
 class SampleLoop:
@@ -656,7 +667,7 @@ class SampleLoop:
 
     def create_publisher(self, msg_type, topic: str, qos=SAMPLE_QOS) -> SamplePublisher:
         return SamplePublisher(self._node.create_publisher(msg_type, topic, qos), self._loop,
-                               self._node.get_logger())
+                               self._node)
 
     def call_at(self, deadline_ns: int, callback: Callable) -> _Timer:
         if self._loop is None:
