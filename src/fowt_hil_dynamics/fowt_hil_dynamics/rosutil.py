@@ -287,6 +287,10 @@ class _Subscription:
 
 
 _MAX_PENDING_COPIES = 4096
+
+_NOT_LOCAL: tuple[tuple, bool] = ((), False)
+"""What :meth:`_ProcessLoop.local_subscriptions` gives for a topic nobody in the process reads."""
+
 _IDLE_WAIT_NS = 200_000_000
 
 
@@ -339,8 +343,7 @@ class _ProcessLoop:
         self._lock = threading.Condition()
         self._subs: list[_Subscription] = []
         self._polled: list[_Subscription] = []
-        self._local: dict[str, tuple[_Subscription, ...]] = {}
-        self._raw_topics: frozenset[str] = frozenset()
+        self._local: dict[str, tuple[tuple[_Subscription, ...], bool]] = {}
         self._owners: set = set()
         self._queue: collections.deque = collections.deque()
         self._timers: list[_Timer] = []
@@ -415,14 +418,14 @@ class _ProcessLoop:
                 raw_topics.add(entry.sub.topic_name)
             else:
                 local.setdefault(entry.sub.topic_name, []).append(entry)
-        self._local = {topic: tuple(entries) for topic, entries in local.items()}
-        self._raw_topics = frozenset(raw_topics)
+        self._local = {topic: (tuple(local.get(topic, ())), topic in raw_topics)
+                       for topic in local.keys() | raw_topics}
         self._changed = True
 
     def local_subscriptions(self, topic: str) -> tuple[tuple[_Subscription, ...], bool]:
         """The subscriptions of ``topic`` served directly, and whether a raw one (a recorder)
         reads it in this process too."""
-        return self._local.get(topic, ()), topic in self._raw_topics
+        return self._local.get(topic, _NOT_LOCAL)
 
     def deliver(self, entries: tuple[_Subscription, ...], msg) -> None:
         queue = self._queue
@@ -580,7 +583,7 @@ class SamplePublisher:
 
     def publish(self, msg) -> None:
         local, recorded = (self._loop.local_subscriptions(self.topic_name) if self._loop
-                           else ((), False))
+                           else _NOT_LOCAL)
         if not local:
             self.publisher.publish(msg)
             return
@@ -588,10 +591,10 @@ class SamplePublisher:
         if self._until_recount < 0:
             self._until_recount = GRAPH_RECOUNT_PUBLISHES - 1
             self._discovered = self._node.count_subscribers(self.topic_name)
-        matched = self.publisher.get_subscription_count()
-        to_dds = recorded or max(matched, self._discovered) > len(local)
+        to_dds = recorded or max(self.publisher.get_subscription_count(),
+                                 self._discovered) > len(local)
         if to_dds is not self._to_dds:
-            self._log_decision(to_dds, matched, len(local), recorded)
+            self._log_decision(to_dds, len(local), recorded)
         if to_dds:
             stamp = stamp_to_ns(msg.header.stamp)
             for entry in local:
@@ -599,8 +602,9 @@ class SamplePublisher:
             self.publisher.publish(msg)
         self._loop.deliver(local, msg)
 
-    def _log_decision(self, to_dds: bool, matched: int, local: int, recorded: bool) -> None:
+    def _log_decision(self, to_dds: bool, local: int, recorded: bool) -> None:
         self._to_dds = to_dds
+        matched = self.publisher.get_subscription_count()
         self._node.get_logger().info(
             f'{self.topic_name}: DDS publishing {"on" if to_dds else "off"} ({matched} matched '
             f'and {self._discovered} discovered readers, {local} served in-process'
