@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import random
 import sys
 import time
 from pathlib import Path
@@ -77,3 +78,35 @@ def spin_until(node, predicate, timeout: float = 10.0) -> bool:
         executor.remove_node(node)
         executor.shutdown()
 
+
+_INT_BITS = {'uint8': 8, 'uint16': 16, 'uint32': 32, 'uint64': 64, 'octet': 8}
+
+
+def fill(message, rng: random.Random):
+    """Set every field of ``message`` to a random, non-default value (recursively)."""
+    for field, ftype in message.get_fields_and_field_types().items():
+        setattr(message, field, _value(ftype, rng, getattr(message, field)))
+    return message
+
+
+def _value(ftype: str, rng: random.Random, current):
+    if ftype.startswith('sequence<'):
+        inner = ftype[len('sequence<'):-1]
+        return [_value(inner, rng, None) for _ in range(3)]
+    if '[' in ftype:
+        inner, size = ftype[:-1].split('[')
+        return [_value(inner, rng, None) for _ in range(int(size))]
+    if ftype in ('double', 'float'):
+        return rng.uniform(-1e3, 1e3)
+    if ftype in _INT_BITS:
+        return rng.randrange(1, 2 ** _INT_BITS[ftype])
+    if ftype.startswith('int'):
+        bits = int(ftype[3:])
+        return rng.randrange(-2 ** (bits - 1), 2 ** (bits - 1))
+    if ftype == 'boolean':
+        return True
+    if ftype == 'string':
+        return 'wt%d_%x' % (rng.randrange(1, 3), rng.randrange(1 << 30))
+    package, name = ftype.split('/')
+    module = __import__(f'{package}.msg', fromlist=[name])
+    return fill(getattr(module, name)(), rng)

@@ -1,15 +1,18 @@
 """The in-process 1 kHz path (rosutil.SampleLoop), nodes sharing one process as in the
-per_turbine layout: a subscriber served directly gets every sample exactly once (its DDS copy is
-dropped), and a recorder in the same process or a reader in another participant gets every
-sample whatever the writer reports as its matched readers."""
+per_turbine layout: a subscriber and a recorder served directly get every sample exactly once,
+as bytes a strict CDR reader accepts for the recorder, with no DDS write while nobody else
+reads; a reader in another participant gets every sample whatever the writer reports as its
+matched readers."""
 import threading
 import time
 
 import pytest
 import rclpy
+from fowt_test_utils import spin_until
 from sensor_msgs.msg import JointState
 
-from fowt_hil_dynamics.rosutil import SampleLoop, cdr_stamp_ns, set_stamp
+from fowt_hil_dynamics.bagio import project_typestore
+from fowt_hil_dynamics.rosutil import SampleLoop, set_stamp
 
 N_SAMPLES = 400
 TOPIC = '/loop_test/platform/joint_states'
@@ -27,8 +30,15 @@ class _Graph:
         self.loops = [SampleLoop(node) for node in self.nodes]
         self.direct: list[int] = []
         self.recorded: list[int] = []
+        self.dds_writes = 0
         self.all_in = threading.Event()
         self.pub = self.loops[0].create_publisher(JointState, TOPIC)
+        dds_publish = self.pub.publisher.publish
+
+        def counted(msg) -> None:
+            self.dds_writes += 1
+            dds_publish(msg)
+        self.pub.publisher.publish = counted
         self.loops[1].add_subscription(JointState, TOPIC, self._on_direct)
         self.loops[2].add_subscription(JointState, TOPIC, self._on_recorded, raw=True,
                                        poll_period=0.004)
@@ -40,7 +50,8 @@ class _Graph:
         self._check()
 
     def _on_recorded(self, data: bytes) -> None:
-        self.recorded.append(cdr_stamp_ns(data))
+        msg = project_typestore().deserialize_cdr(data, 'sensor_msgs/msg/JointState')  # strict
+        self.recorded.append(msg.header.stamp.nanosec)
         self._check()
 
     def _check(self) -> None:
@@ -95,17 +106,41 @@ def split_graph(ros_context):
         other.try_shutdown()
 
 
-def test_a_direct_subscriber_gets_each_sample_once_and_the_recorder_all(graph):
+def test_in_process_readers_get_each_sample_once_without_dds(graph):
     graph.wait_matched(2)
     graph.publish_samples()
     expected = list(range(1, N_SAMPLES + 1))
     assert graph.direct == expected
     assert graph.recorded == expected
+    assert graph.dds_writes == 0
+
+
+def test_a_reader_elsewhere_turns_dds_on_and_in_process_readers_get_each_sample_once(
+        graph, ros_context):
+    """A third reader in the process's participant but not served in-process (as a
+    ``ros2 topic echo`` would be elsewhere): DDS carries every sample to it; the in-process
+    readers drop their DDS copies."""
+    other = rclpy.create_node('loop_echo', context=ros_context)
+    echoed: list[int] = []
+    other.create_subscription(JointState, TOPIC, lambda m: echoed.append(m.header.stamp.nanosec),
+                              N_SAMPLES)
+    try:
+        graph.wait_matched(3)
+        graph.publish_samples()
+        expected = list(range(1, N_SAMPLES + 1))
+        assert graph.direct == expected
+        assert graph.recorded == expected
+        assert graph.dds_writes == N_SAMPLES
+        assert spin_until(other, lambda: len(echoed) >= N_SAMPLES, 10.0)
+        assert echoed == expected
+    finally:
+        other.destroy_node()
 
 
 def test_the_recorder_gets_every_sample_when_the_writer_undercounts_its_readers(graph):
     """A writer that reports only the direct subscriber as matched (a reader whose match is
-    late or lost) must not keep the in-process recorder from its samples."""
+    late or lost) must not keep the in-process recorder from its samples: it is served
+    directly, not through DDS."""
     graph.wait_matched(2)
     graph.pub.publisher.get_subscription_count = lambda: 1
     graph.publish_samples()

@@ -39,7 +39,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
 
 from .names import prefix_from_namespace
@@ -194,6 +194,23 @@ def cdr_stamp_ns(data: bytes) -> int:
     return sec * NS_PER_S + nanosec
 
 
+def cdr_encoder(msg_type) -> Callable[[Any], bytes]:
+    """``msg -> bytes``: a message of ``msg_type`` serialized as DDS carries it (CDR with its
+    encapsulation). rclpy's ``serialize_message`` pads the end to a multiple of 8 bytes, which
+    strict CDR readers (rosbags) refuse; the result is cut to the type's CDR length, computed by
+    the project typestore (``ValueError`` for a type it does not know)."""
+    from .bagio import project_typestore  # the recorder's module: rosbags only where needed
+    store = project_typestore()
+    name = f'{msg_type.__module__.split(".")[0]}/msg/{msg_type.__name__}'
+    if name not in store.fielddefs:
+        raise ValueError(f'{name} is not in the project typestore: no exact CDR length')
+    getsize = store.get_msgdef(name).getsize_cdr
+
+    def encode(msg) -> bytes:
+        return serialize_message(msg)[:4 + getsize(0, msg, store)]
+    return encode
+
+
 def set_stamp(stamp, t_ns: int) -> None:
     """Write integer nanoseconds into a builtin_interfaces/Time in place."""
     stamp.sec, stamp.nanosec = divmod(int(t_ns), NS_PER_S)
@@ -239,13 +256,19 @@ def dispatch_mode(node) -> str:
 class _Subscription:
     """One 1 kHz subscription served by the process's loop thread."""
 
-    __slots__ = ('sub', 'handle', 'callback', 'raw', 'owner', 'copies', 'stamped', 'inbox')
+    __slots__ = ('sub', 'handle', 'callback', 'local_callback', 'raw', 'owner', 'copies',
+                 'stamped', 'inbox')
 
     def __init__(self, sub, callback: Callable, raw: bool, owner: 'SampleLoop',
                  polled: bool = False):
         self.sub = sub
         self.handle = sub.handle
         self.callback = callback
+        if raw:  # a raw (recording) subscription gets in-process messages as their CDR bytes
+            encode = cdr_encoder(sub.msg_type)
+            self.local_callback = lambda msg: callback(encode(msg))
+        else:
+            self.local_callback = callback
         self.raw = raw
         self.owner = owner
         self.inbox: list | None = [] if polled else None
@@ -267,8 +290,9 @@ class _Subscription:
         handle, msg_type, callback = self.handle, self.sub.msg_type, self.callback
         if self.inbox:
             inbox, self.inbox = self.inbox, []
+            local_callback = self.local_callback
             for msg in inbox:
-                callback(msg)
+                local_callback(msg)
         while True:
             if self.copies and self.stamped:
                 taken = handle.take_message(msg_type, True)
@@ -287,9 +311,6 @@ class _Subscription:
 
 
 _MAX_PENDING_COPIES = 4096
-
-_NOT_LOCAL: tuple[tuple, bool] = ((), False)
-"""What :meth:`_ProcessLoop.local_subscriptions` gives for a topic nobody in the process reads."""
 
 _IDLE_WAIT_NS = 200_000_000
 
@@ -343,7 +364,7 @@ class _ProcessLoop:
         self._lock = threading.Condition()
         self._subs: list[_Subscription] = []
         self._polled: list[_Subscription] = []
-        self._local: dict[str, tuple[tuple[_Subscription, ...], bool]] = {}
+        self._local: dict[str, tuple[_Subscription, ...]] = {}
         self._owners: set = set()
         self._queue: collections.deque = collections.deque()
         self._timers: list[_Timer] = []
@@ -408,24 +429,16 @@ class _ProcessLoop:
                                 timeout)
 
     def _reindex(self) -> None:
-        """Index the in-process receivers by topic. A raw subscription (a recorder) is not one:
-        it takes the DDS copy, whose bytes are exactly what the wire carries (rclpy's own
-        serialize_message pads the end, which strict CDR readers refuse)."""
+        """Index the in-process receivers by topic (a recorder's raw subscriptions too)."""
         local: dict[str, list[_Subscription]] = {}
-        raw_topics = set()
         for entry in (*self._subs, *self._polled):
-            if entry.raw:
-                raw_topics.add(entry.sub.topic_name)
-            else:
-                local.setdefault(entry.sub.topic_name, []).append(entry)
-        self._local = {topic: (tuple(local.get(topic, ())), topic in raw_topics)
-                       for topic in local.keys() | raw_topics}
+            local.setdefault(entry.sub.topic_name, []).append(entry)
+        self._local = {topic: tuple(entries) for topic, entries in local.items()}
         self._changed = True
 
-    def local_subscriptions(self, topic: str) -> tuple[tuple[_Subscription, ...], bool]:
-        """The subscriptions of ``topic`` served directly, and whether a raw one (a recorder)
-        reads it in this process too."""
-        return self._local.get(topic, _NOT_LOCAL)
+    def local_subscriptions(self, topic: str) -> tuple[_Subscription, ...]:
+        """The subscriptions of ``topic`` served directly."""
+        return self._local.get(topic, ())
 
     def deliver(self, entries: tuple[_Subscription, ...], msg) -> None:
         queue = self._queue
@@ -472,7 +485,7 @@ class _ProcessLoop:
             if entry.inbox is not None:
                 entry.inbox.append(msg)
             else:
-                entry.callback(msg)
+                entry.local_callback(msg)
 
     def _run(self) -> None:
         self._ident = threading.get_ident()
@@ -568,9 +581,10 @@ class SamplePublisher:
 
     DDS is skipped only while neither the writer's matched readers nor the subscriptions the
     graph knows (recounted every ``GRAPH_RECOUNT_PUBLISHES``) outnumber the in-process
-    subscriptions served directly, and never while a recorder (a raw subscription) runs in the
-    process: a reader whose match is late or miscounted still gets every sample. Each change of
-    that decision is logged with the counts behind it."""
+    subscriptions served directly (a recorder's raw subscription among them, which gets each
+    message's CDR bytes from :func:`cdr_encoder`): a reader elsewhere whose match is late or
+    miscounted still gets every sample. Each change of that decision is logged with the counts
+    behind it."""
 
     def __init__(self, publisher, loop: _ProcessLoop | None, node):
         self.publisher = publisher
@@ -582,8 +596,7 @@ class SamplePublisher:
         self._to_dds: bool | None = None
 
     def publish(self, msg) -> None:
-        local, recorded = (self._loop.local_subscriptions(self.topic_name) if self._loop
-                           else _NOT_LOCAL)
+        local = self._loop.local_subscriptions(self.topic_name) if self._loop else ()
         if not local:
             self.publisher.publish(msg)
             return
@@ -591,10 +604,9 @@ class SamplePublisher:
         if self._until_recount < 0:
             self._until_recount = GRAPH_RECOUNT_PUBLISHES - 1
             self._discovered = self._node.count_subscribers(self.topic_name)
-        to_dds = recorded or max(self.publisher.get_subscription_count(),
-                                 self._discovered) > len(local)
+        to_dds = max(self.publisher.get_subscription_count(), self._discovered) > len(local)
         if to_dds is not self._to_dds:
-            self._log_decision(to_dds, len(local), recorded)
+            self._log_decision(to_dds, len(local))
         if to_dds:
             stamp = stamp_to_ns(msg.header.stamp)
             for entry in local:
@@ -602,13 +614,12 @@ class SamplePublisher:
             self.publisher.publish(msg)
         self._loop.deliver(local, msg)
 
-    def _log_decision(self, to_dds: bool, local: int, recorded: bool) -> None:
+    def _log_decision(self, to_dds: bool, local: int) -> None:
         self._to_dds = to_dds
-        matched = self.publisher.get_subscription_count()
         self._node.get_logger().info(
-            f'{self.topic_name}: DDS publishing {"on" if to_dds else "off"} ({matched} matched '
-            f'and {self._discovered} discovered readers, {local} served in-process'
-            f'{", a recorder in the process" if recorded else ""})')
+            f'{self.topic_name}: DDS publishing {"on" if to_dds else "off"} '
+            f'({self.publisher.get_subscription_count()} matched and {self._discovered} '
+            f'discovered readers, {local} served in-process)')
 
 
 class SampleLoop:
