@@ -2,7 +2,8 @@
 per_turbine layout: a subscriber and a recorder served directly get every sample exactly once,
 as bytes a strict CDR reader accepts for the recorder, with no DDS write while nobody else
 reads; a reader in another participant gets every sample whatever the writer reports as its
-matched readers."""
+matched readers; a publisher in another participant is heard by the served subscriptions even
+though they leave their DDS queues unread while all publishers are in-process."""
 import threading
 import time
 
@@ -12,7 +13,7 @@ from fowt_test_utils import spin_until
 from sensor_msgs.msg import JointState
 
 from fowt_hil_dynamics.bagio import project_typestore
-from fowt_hil_dynamics.rosutil import SampleLoop, set_stamp
+from fowt_hil_dynamics.rosutil import SAMPLE_QOS, SampleLoop, set_stamp
 
 N_SAMPLES = 400
 TOPIC = '/loop_test/platform/joint_states'
@@ -135,6 +136,45 @@ def test_a_reader_elsewhere_turns_dds_on_and_in_process_readers_get_each_sample_
         assert echoed == expected
     finally:
         other.destroy_node()
+
+
+def test_a_publisher_elsewhere_is_heard_once_without_the_copies_left_unread(graph, ros_context):
+    """With DDS on (a reader not served in-process), the served subscriptions' DDS queues fill
+    with copies they leave unread while the only publisher is in-process. A publisher in another
+    participant then joins: each of its messages reaches them exactly once (within the
+    publisher recount), and none of the queued copies does."""
+    echo = rclpy.create_node('loop_echo', context=ros_context)
+    echo.create_subscription(JointState, TOPIC, lambda m: None, N_SAMPLES)
+    other = rclpy.Context()
+    rclpy.init(context=other)
+    outside = rclpy.create_node('loop_outside', context=other)
+    try:
+        graph.wait_matched(3)
+        graph.publish_samples()
+        assert graph.dds_writes == N_SAMPLES
+        pub = outside.create_publisher(JointState, TOPIC, SAMPLE_QOS)
+        deadline = time.monotonic() + 10.0
+        while pub.get_subscription_count() < 3 or graph.nodes[1].count_publishers(TOPIC) < 2:
+            assert time.monotonic() < deadline, 'the outside publisher never matched'
+            time.sleep(0.01)
+        extra = list(range(N_SAMPLES + 1, N_SAMPLES + 51))
+        for stamp in extra:
+            msg = JointState(name=['surge', 'pitch'], position=[0.0, 0.0], velocity=[0.0, 0.0])
+            set_stamp(msg.header.stamp, stamp)
+            pub.publish(msg)
+            time.sleep(0.001)
+        expected = list(range(1, N_SAMPLES + 1)) + extra
+        deadline = time.monotonic() + 10.0
+        while len(graph.direct) < len(expected) or len(graph.recorded) < len(expected):
+            assert time.monotonic() < deadline, (len(graph.direct), len(graph.recorded))
+            time.sleep(0.01)
+        time.sleep(0.3)  # anything still to come would be a duplicate
+        assert graph.direct == expected
+        assert graph.recorded == expected
+    finally:
+        echo.destroy_node()
+        outside.destroy_node()
+        other.try_shutdown()
 
 
 def test_the_recorder_gets_every_sample_when_the_writer_undercounts_its_readers(graph):

@@ -257,7 +257,7 @@ class _Subscription:
     """One 1 kHz subscription served by the process's loop thread."""
 
     __slots__ = ('sub', 'handle', 'callback', 'local_callback', 'raw', 'owner', 'copies',
-                 'stamped', 'inbox')
+                 'stamped', 'inbox', 'quiet')
 
     def __init__(self, sub, callback: Callable, raw: bool, owner: 'SampleLoop',
                  polled: bool = False):
@@ -277,6 +277,9 @@ class _Subscription:
         """Stamps delivered in-process whose DDS copy has not been taken yet (insertion order)."""
         fields = list(sub.msg_type.get_fields_and_field_types().items())
         self.stamped = bool(fields) and fields[0] == ('header', 'std_msgs/Header')
+        self.quiet = False
+        """Every publisher of the topic is served in-process: the DDS queue holds only copies,
+        so it is neither waited on nor taken (see :meth:`_ProcessLoop._recheck_quiet`)."""
 
     def expect_copy(self, stamp: int) -> None:
         copies = self.copies
@@ -293,6 +296,8 @@ class _Subscription:
             local_callback = self.local_callback
             for msg in inbox:
                 local_callback(msg)
+        if self.quiet:
+            return
         while True:
             if self.copies and self.stamped:
                 taken = handle.take_message(msg_type, True)
@@ -311,6 +316,10 @@ class _Subscription:
 
 
 _MAX_PENDING_COPIES = 4096
+
+QUIET_RECHECK_NS = 100_000_000
+"""How often the loop recounts the publishers of each served topic (~10 us per subscription):
+an outside publisher's first messages wait up to this long (SAMPLE_QOS keeps 1 s of them)."""
 
 _IDLE_WAIT_NS = 200_000_000
 
@@ -343,7 +352,8 @@ class _ProcessLoop:
     published returns. A sample therefore runs down a turbine's whole chain in one thread when
     its nodes share a process, with no DDS hop and no thread switch; DDS still carries every
     message to the rest of the graph, and the DDS copy a local subscription also receives is
-    dropped by its stamp.
+    dropped by its stamp, or, while every publisher of its topic is served in-process, left
+    unread in its queue (no wake-up, no take; see :meth:`_recheck_quiet`).
     """
 
     _instances: dict[int, '_ProcessLoop'] = {}
@@ -365,6 +375,7 @@ class _ProcessLoop:
         self._subs: list[_Subscription] = []
         self._polled: list[_Subscription] = []
         self._local: dict[str, tuple[_Subscription, ...]] = {}
+        self._local_publishers: dict[str, int] = {}
         self._owners: set = set()
         self._queue: collections.deque = collections.deque()
         self._timers: list[_Timer] = []
@@ -429,12 +440,19 @@ class _ProcessLoop:
                                 timeout)
 
     def _reindex(self) -> None:
-        """Index the in-process receivers by topic (a recorder's raw subscriptions too)."""
+        """Index the in-process receivers by topic (a recorder's raw subscriptions too) and
+        count the in-process publishers of each topic (those of attached owners)."""
         local: dict[str, list[_Subscription]] = {}
         for entry in (*self._subs, *self._polled):
             local.setdefault(entry.sub.topic_name, []).append(entry)
         self._local = {topic: tuple(entries) for topic, entries in local.items()}
+        self._local_publishers = dict(collections.Counter(
+            topic for owner in self._owners for topic in owner.publisher_topics))
         self._changed = True
+
+    def publishers_changed(self) -> None:
+        with self._lock:
+            self._reindex()
 
     def local_subscriptions(self, topic: str) -> tuple[_Subscription, ...]:
         """The subscriptions of ``topic`` served directly."""
@@ -476,6 +494,31 @@ class _ProcessLoop:
             self._priority_logger.info(f'1 kHz loop thread at SCHED_FIFO priority '
                                        f'{self._priority}')
 
+    def _recheck_quiet(self, entries: list[_Subscription]) -> bool:
+        """Mark quiet the stamped subscriptions whose topic has no publisher but in-process
+        ones, by both the matched-writer and the graph count (either may lag); True when any
+        changed. One that changes first takes what is queued (copies dropped by stamp), so an
+        outside publisher's messages queued before its discovery are delivered, and late."""
+        changed = False
+        for entry in entries:
+            local = self._local_publishers.get(entry.sub.topic_name, 0)
+            if not entry.owner._attached or not (local or entry.quiet):
+                continue
+            quiet = bool(local) and entry.stamped and local >= max(
+                entry.sub.get_publisher_count(),
+                entry.owner._node.count_publishers(entry.sub.topic_name))
+            if quiet is not entry.quiet:
+                entry.quiet = False
+                entry.take_all()
+                self._drain()
+                entry.quiet = quiet
+                changed = True
+                entry.owner._node.get_logger().info(
+                    f'{entry.sub.topic_name}: {local} in-process publishers and no other, '
+                    f'DDS copies left unread' if quiet else
+                    f'{entry.sub.topic_name}: taking DDS messages (publishers elsewhere)')
+        return changed
+
     def _drain(self) -> None:
         queue = self._queue
         while queue:
@@ -493,6 +536,10 @@ class _ProcessLoop:
         context = self._context
         held: dict[int, ExitStack] = {}
         subs: list[_Subscription] = []
+        entries: list[_Subscription] = []
+        waited: list[_Subscription] = []
+        rebuild = False
+        next_recheck = 0
         wait_set = None
         try:
             with ExitStack() as stack:
@@ -514,11 +561,16 @@ class _ProcessLoop:
                                 if id(entry) not in held:
                                     held[id(entry)] = guard = ExitStack()
                                     guard.enter_context(entry.handle)
-                            wait_set = _rclpy.WaitSet(len(subs), 1, 0, 0, 0, 0, context.handle)
+                            entries = subs + self._polled
+                            rebuild = True
                         timers = self._timers
                         while timers and timers[0].cancelled:
                             heapq.heappop(timers)
                         next_deadline = timers[0].deadline if timers else None
+                    if rebuild:
+                        rebuild = False
+                        waited = [entry for entry in subs if not entry.quiet]
+                        wait_set = _rclpy.WaitSet(len(waited), 1, 0, 0, 0, 0, context.handle)
                     if self._queue:
                         timeout = 0
                     elif next_deadline is None:
@@ -526,13 +578,13 @@ class _ProcessLoop:
                     else:
                         timeout = min(max(next_deadline - time.monotonic_ns(), 0), _IDLE_WAIT_NS)
                     wait_set.clear_entities()
-                    for entry in subs:
+                    for entry in waited:
                         wait_set.add_subscription(entry.handle)
                     wait_set.add_guard_condition(self._guard)
                     wait_set.wait(timeout)
                     ready = wait_set.get_ready_entities('subscription')
                     if ready:
-                        for entry in subs:
+                        for entry in waited:
                             if entry.handle.pointer in ready and entry.owner._attached:
                                 entry.take_all()
                                 self._drain()
@@ -546,6 +598,9 @@ class _ProcessLoop:
                             timer.callback()
                             self._drain()
                     self._drain()
+                    if now >= next_recheck:
+                        next_recheck = now + QUIET_RECHECK_NS
+                        rebuild = self._recheck_quiet(entries) or rebuild
                     with self._lock:
                         self._iteration += 1
                         self._lock.notify_all()
@@ -643,6 +698,8 @@ class SampleLoop:
         self._priority = _declared(node, PRIORITY_PARAM)
         self._entries: list[_Subscription] = []
         self._polled: list[_Subscription] = []
+        self.publisher_topics: list[str] = []
+        """Topics of this node's :class:`SamplePublisher` s, served in-process."""
         self._poll_ns: int | None = None
         self._polling = False
         self._attached = False
@@ -681,8 +738,13 @@ class SampleLoop:
             entry.take_all()
 
     def create_publisher(self, msg_type, topic: str, qos=SAMPLE_QOS) -> SamplePublisher:
-        return SamplePublisher(self._node.create_publisher(msg_type, topic, qos), self._loop,
-                               self._node)
+        publisher = SamplePublisher(self._node.create_publisher(msg_type, topic, qos),
+                                    self._loop, self._node)
+        if self.dedicated:
+            self.publisher_topics.append(publisher.topic_name)
+            if self._attached:
+                self._loop.publishers_changed()
+        return publisher
 
     def call_at(self, deadline_ns: int, callback: Callable) -> _Timer:
         if self._loop is None:
