@@ -66,9 +66,9 @@ class _Graph:
             assert time.monotonic() < deadline, 'the readers never matched'
             time.sleep(0.01)
 
-    def publish_samples(self) -> None:
-        """N_SAMPLES samples at ~1 kHz, stamps 1..N ns, then 0.5 s for late DDS copies."""
-        for k in range(1, N_SAMPLES + 1):
+    def publish_samples(self, count: int = N_SAMPLES) -> None:
+        """``count`` samples at ~1 kHz, stamps 1..count ns, then 0.5 s for late DDS copies."""
+        for k in range(1, count + 1):
             msg = JointState(name=['surge', 'pitch'], position=[0.0, 0.0], velocity=[0.0, 0.0])
             set_stamp(msg.header.stamp, k)
             self.pub.publish(msg)
@@ -142,7 +142,9 @@ def test_a_publisher_elsewhere_is_heard_once_without_the_copies_left_unread(grap
     """With DDS on (a reader not served in-process), the served subscriptions' DDS queues fill
     with copies they leave unread while the only publisher is in-process. A publisher in another
     participant then joins: each of its messages reaches them exactly once (within the
-    publisher recount), and none of the queued copies does."""
+    publisher recount), and none of the queued copies does, also after more samples than the
+    subscriptions remember stamps of (4096; the DDS queue keeps the last 1000)."""
+    count = 5000
     echo = rclpy.create_node('loop_echo', context=ros_context)
     echo.create_subscription(JointState, TOPIC, lambda m: None, N_SAMPLES)
     other = rclpy.Context()
@@ -150,20 +152,20 @@ def test_a_publisher_elsewhere_is_heard_once_without_the_copies_left_unread(grap
     outside = rclpy.create_node('loop_outside', context=other)
     try:
         graph.wait_matched(3)
-        graph.publish_samples()
-        assert graph.dds_writes == N_SAMPLES
+        graph.publish_samples(count)
+        assert graph.dds_writes == count
         pub = outside.create_publisher(JointState, TOPIC, SAMPLE_QOS)
         deadline = time.monotonic() + 10.0
         while pub.get_subscription_count() < 3 or graph.nodes[1].count_publishers(TOPIC) < 2:
             assert time.monotonic() < deadline, 'the outside publisher never matched'
             time.sleep(0.01)
-        extra = list(range(N_SAMPLES + 1, N_SAMPLES + 51))
+        extra = list(range(count + 1, count + 51))
         for stamp in extra:
             msg = JointState(name=['surge', 'pitch'], position=[0.0, 0.0], velocity=[0.0, 0.0])
             set_stamp(msg.header.stamp, stamp)
             pub.publish(msg)
             time.sleep(0.001)
-        expected = list(range(1, N_SAMPLES + 1)) + extra
+        expected = list(range(1, count + 1)) + extra
         deadline = time.monotonic() + 10.0
         while len(graph.direct) < len(expected) or len(graph.recorded) < len(expected):
             assert time.monotonic() < deadline, (len(graph.direct), len(graph.recorded))
