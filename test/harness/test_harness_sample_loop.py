@@ -2,8 +2,8 @@
 per_turbine layout: a subscriber and a recorder served directly get every sample exactly once,
 as bytes a strict CDR reader accepts for the recorder, with no DDS write while nobody else
 reads; a reader in another participant gets every sample whatever the writer reports as its
-matched readers; a publisher in another participant is heard by the served subscriptions even
-though they leave their DDS queues unread while all publishers are in-process."""
+matched readers; a publisher in another participant is heard by the served subscriptions, which
+take their DDS queues only in batches while all publishers are in-process."""
 import threading
 import time
 
@@ -138,9 +138,9 @@ def test_a_reader_elsewhere_turns_dds_on_and_in_process_readers_get_each_sample_
         other.destroy_node()
 
 
-def test_a_publisher_elsewhere_is_heard_once_without_the_copies_left_unread(graph, ros_context):
+def test_a_publisher_elsewhere_is_heard_once_and_no_dds_copy_is_delivered(graph, ros_context):
     """With DDS on (a reader not served in-process), the served subscriptions' DDS queues fill
-    with copies they leave unread while the only publisher is in-process. A publisher in another
+    with copies, taken in batches while the only publisher is in-process. A publisher in another
     participant then joins: each of its messages reaches them exactly once (within the
     publisher recount), and none of the queued copies does, also after more samples than the
     subscriptions remember stamps of (4096; the DDS queue keeps the last 1000)."""

@@ -281,7 +281,7 @@ class _Subscription:
         self.stamped = bool(fields) and fields[0] == ('header', 'std_msgs/Header')
         self.quiet = False
         """Every publisher of the topic is served in-process: the DDS queue holds only copies,
-        so it is neither waited on nor taken (see :meth:`_ProcessLoop._recheck_quiet`)."""
+        so it is not waited on but taken in batches (see :meth:`_ProcessLoop._recheck_quiet`)."""
 
     def expect_copy(self, stamp: int) -> None:
         copies = self.copies
@@ -290,16 +290,19 @@ class _Subscription:
             copies.popitem(last=False)
 
     def take_all(self) -> None:
-        """Take every queued DDS message and call back, dropping copies of in-process ones;
-        a polled subscription first calls back with the in-process messages it kept."""
-        handle, msg_type, callback = self.handle, self.sub.msg_type, self.callback
+        """Call back with what a polled subscription kept of the in-process messages, then,
+        unless quiet, with every queued DDS message (:meth:`take_dds`)."""
         if self.inbox:
             inbox, self.inbox = self.inbox, []
             local_callback = self.local_callback
             for msg in inbox:
                 local_callback(msg)
-        if self.quiet:
-            return
+        if not self.quiet:
+            self.take_dds()
+
+    def take_dds(self) -> None:
+        """Take every queued DDS message and call back, dropping copies of in-process ones."""
+        handle, msg_type, callback = self.handle, self.sub.msg_type, self.callback
         while True:
             if self.copies and self.stamped:
                 taken = handle.take_message(msg_type, True)
@@ -320,8 +323,10 @@ class _Subscription:
 _MAX_PENDING_COPIES = 4096
 
 QUIET_RECHECK_NS = 100_000_000
-"""How often the loop recounts the publishers of each served topic (~10 us per subscription):
-an outside publisher's first messages wait up to this long (SAMPLE_QOS keeps 1 s of them)."""
+"""How often the loop recounts the publishers of each served topic (~10 us per subscription)."""
+QUIET_TAKE_NS = 10_000_000
+"""How often the loop takes the DDS queues of quiet subscriptions (~30 messages at 1 kHz with
+three in-process readers, ~0.1 ms)."""
 
 _IDLE_WAIT_NS = 200_000_000
 
@@ -354,8 +359,9 @@ class _ProcessLoop:
     published returns. A sample therefore runs down a turbine's whole chain in one thread when
     its nodes share a process, with no DDS hop and no thread switch; DDS still carries every
     message to the rest of the graph, and the DDS copy a local subscription also receives is
-    dropped by its stamp, or, while every publisher of its topic is served in-process, left
-    unread in its queue (no wake-up, no take; see :meth:`_recheck_quiet`).
+    dropped by its stamp; while every publisher of its topic is served in-process, the
+    subscription is not waited on and its copies are taken in batches (see
+    :meth:`_recheck_quiet`).
     """
 
     _instances: dict[int, '_ProcessLoop'] = {}
@@ -499,8 +505,10 @@ class _ProcessLoop:
     def _recheck_quiet(self, entries: list[_Subscription]) -> bool:
         """Mark quiet the stamped subscriptions whose topic has no publisher but in-process
         ones, by both the matched-writer and the graph count (either may lag); True when any
-        changed. One that changes first takes what is queued (copies dropped by stamp), so an
-        outside publisher's messages queued before its discovery are delivered, and late."""
+        changed. A quiet subscription is left out of the wait set (no wake-up per copy) and
+        its DDS queue is taken every ``QUIET_TAKE_NS`` (copies dropped by stamp; a publisher
+        not yet counted is heard that late): a reliable reader's full 1000-deep queue would
+        make each publish cost ~11 us more per such reader (41 against 12 us with three)."""
         changed = False
         for entry in entries:
             local = self._local_publishers.get(entry.sub.topic_name, 0)
@@ -510,14 +518,11 @@ class _ProcessLoop:
                 entry.sub.get_publisher_count(),
                 entry.owner._node.count_publishers(entry.sub.topic_name))
             if quiet is not entry.quiet:
-                entry.quiet = False
-                entry.take_all()
-                self._drain()
                 entry.quiet = quiet
                 changed = True
                 entry.owner._node.get_logger().info(
                     f'{entry.sub.topic_name}: {local} in-process publishers and no other, '
-                    f'DDS copies left unread' if quiet else
+                    f'DDS copies taken in batches' if quiet else
                     f'{entry.sub.topic_name}: taking DDS messages (publishers elsewhere)')
         return changed
 
@@ -541,7 +546,7 @@ class _ProcessLoop:
         entries: list[_Subscription] = []
         waited: list[_Subscription] = []
         rebuild = False
-        next_recheck = 0
+        next_quiet_take = next_recheck = 0
         wait_set = None
         try:
             with ExitStack() as stack:
@@ -600,9 +605,15 @@ class _ProcessLoop:
                             timer.callback()
                             self._drain()
                     self._drain()
-                    if now >= next_recheck:
-                        next_recheck = now + QUIET_RECHECK_NS
-                        rebuild = self._recheck_quiet(entries) or rebuild
+                    if now >= next_quiet_take:
+                        next_quiet_take = now + QUIET_TAKE_NS
+                        if now >= next_recheck:
+                            next_recheck = now + QUIET_RECHECK_NS
+                            rebuild = self._recheck_quiet(entries) or rebuild
+                        for entry in entries:
+                            if entry.quiet and entry.owner._attached:
+                                entry.take_dds()
+                        self._drain()
                     with self._lock:
                         self._iteration += 1
                         self._lock.notify_all()
