@@ -459,6 +459,7 @@ class _ProcessLoop:
         self._changed = True
 
     def publishers_changed(self) -> None:
+        """A :class:`SamplePublisher` was made by an attached owner: count it."""
         with self._lock:
             self._reindex()
 
