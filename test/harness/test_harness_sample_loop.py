@@ -19,6 +19,12 @@ N_SAMPLES = 400
 TOPIC = '/loop_test/platform/joint_states'
 
 
+def _sample(stamp: int) -> JointState:
+    msg = JointState(name=['surge', 'pitch'], position=[0.0, 0.0], velocity=[0.0, 0.0])
+    set_stamp(msg.header.stamp, stamp)
+    return msg
+
+
 class _Graph:
     """A publishing node, a subscribing node and a recording node in one rclpy context."""
 
@@ -69,9 +75,7 @@ class _Graph:
     def publish_samples(self, count: int = N_SAMPLES) -> None:
         """``count`` samples at ~1 kHz, stamps 1..count ns, then 0.5 s for late DDS copies."""
         for k in range(1, count + 1):
-            msg = JointState(name=['surge', 'pitch'], position=[0.0, 0.0], velocity=[0.0, 0.0])
-            set_stamp(msg.header.stamp, k)
-            self.pub.publish(msg)
+            self.pub.publish(_sample(k))
             time.sleep(0.001)
         self.all_in.wait(10.0)
         time.sleep(0.5)
@@ -141,8 +145,8 @@ def test_a_reader_elsewhere_turns_dds_on_and_in_process_readers_get_each_sample_
 def test_a_publisher_elsewhere_is_heard_once_and_no_dds_copy_is_delivered(graph, ros_context):
     """With DDS on (a reader not served in-process), the served subscriptions' DDS queues fill
     with copies, taken in batches while the only publisher is in-process. A publisher in another
-    participant then joins: each of its messages reaches them exactly once (within the
-    publisher recount), and none of the queued copies does, also after more samples than the
+    participant then joins: each of its messages reaches them exactly once (at the latest with
+    the next batch), and none of the queued copies does, also after more samples than the
     subscriptions remember stamps of (4096; the DDS queue keeps the last 1000)."""
     count = 5000
     echo = rclpy.create_node('loop_echo', context=ros_context)
@@ -161,9 +165,7 @@ def test_a_publisher_elsewhere_is_heard_once_and_no_dds_copy_is_delivered(graph,
             time.sleep(0.01)
         extra = list(range(count + 1, count + 51))
         for stamp in extra:
-            msg = JointState(name=['surge', 'pitch'], position=[0.0, 0.0], velocity=[0.0, 0.0])
-            set_stamp(msg.header.stamp, stamp)
-            pub.publish(msg)
+            pub.publish(_sample(stamp))
             time.sleep(0.001)
         expected = list(range(1, count + 1)) + extra
         deadline = time.monotonic() + 10.0

@@ -513,7 +513,7 @@ class _ProcessLoop:
         changed = False
         for entry in entries:
             local = self._local_publishers.get(entry.sub.topic_name, 0)
-            if not entry.owner._attached or not (local or entry.quiet):
+            if not entry.owner._attached:
                 continue
             quiet = bool(local) and entry.stamped and local >= max(
                 entry.sub.get_publisher_count(),
