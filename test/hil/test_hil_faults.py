@@ -40,8 +40,9 @@ FUZZ_RATE = 2500.0            # messages per second (wall), all inputs together
 RAMP_BOUND_S = 5.0            # s model: hold + ramp to neutral (issue 10)
 RECEIVED_FRACTION = 0.7       # of the fuzz a node must have counted (see the counting test)
 NEUTRAL = (1e-3, 1e-3)        # m, rad
-FUZZED_EXCESS = {'surge': 0.005, 'pitch': 0.010}  # RMS difference to the reference beyond the
-                                                   # clean loop's (see the trajectory test)
+CLEAN_LOOP_RMS = {'surge': 0.010, 'pitch': 0.050}  # bound of a loop's RMS difference to the
+                                                    # reference (see the trajectory test)
+AERO_PEAK_RATIO = 2.0         # WT2's rotor-load estimate peak over WT1's (see the trajectory test)
 SURGE_LIMITS = (-0.25, 0.25, 0.5)   # robot_command defaults: workspace (m), speed (m/s)
 PITCH_LIMITS = (-0.20, 0.20, 2.0)   # rad, rad/s
 SAMPLE_TOPICS = ('load_cell/wrench', 'robot/joint_states', 'aero/wrench',
@@ -291,22 +292,29 @@ def test_nothing_non_finite_and_no_command_beyond_the_limits_downstream(faults, 
 
 def test_the_fuzzed_loop_follows_the_clean_reference(faults, bag):
     """During and after the fuzz, WT2's closed-loop decay is as close to the offline reference
-    simulation (open loop, no noise) as WT1's, the clean run in the same graph: its RMS
-    difference is at most WT1's + ``FUZZED_EXCESS`` of the motion's RMS. A clean loop differs
-    from the reference by its load cell's noise and tare, so two clean loops differ too:
-    measured over runs 0.28-0.63 % (surge) and 2.3-3.0 % (pitch); with only 20 fuzz messages
-    WT2 was 0.23 points above WT1 in pitch, with the full fuzz 0.26-0.71 points. An accepted
-    absurd fuzz value (1e3 or more, in N, N m, m or rad) would be far beyond these bounds."""
+    simulation (open loop, no noise) as a clean loop's: RMS difference at most
+    ``CLEAN_LOOP_RMS`` of the motion's RMS, for WT1 (the clean control in the same graph) and WT2.
+
+    A clean loop differs from the reference by its lightly damped pitch mode's response to the
+    load cell's noise and quantisation and to the compensation residual. Measured on 12 clean
+    loops (both turbines of 5 runs of this scenario without the fuzz, WT1 of 2 fuzzed runs):
+    surge 0.36-0.61 % (mean 0.48, SD 0.08), pitch 2.3-3.6 % (mean 2.98, SD 0.40); the bound is
+    mean + 5 SD, rounded up. The two turbines of one run are not alike in this (their errors
+    correlate by -0.2 to 0.5), so WT1's value is no yardstick for WT2's: WT1 + 1 point failed
+    once in CI (pitch 2.85 / 3.90 %). An accepted absurd fuzz value (1e3 or more, in N, N m, m
+    or rad) would be far beyond the bound. At the estimator one also shows in the rotor-load
+    estimate (parked rotor, still air): WT2's peak must stay within ``AERO_PEAK_RATIO`` of
+    WT1's (clean pairs 0.86-1.32, fuzzed 0.76-0.94; peaks 0.21-0.30 N, 0.18-0.25 N m)."""
     release = {e['turbine']: e['stamp_ns'] for e in faults['events'] if e['event'] == 'release'}
     n = round(RECORD * 1000)
     reference = decay_records({'ref': load_floater()}, scaling.to_full(RECORD, 'time'),
                               0.0)['ref']
     fuzzer = faults['fuzzer']
     assert fuzzer.started_ns - release['wt2'] < 2e9 and fuzzer.ended_ns > fuzzer.started_ns
-    rms = {}
+    rms, peak = {}, {}
     for p in ('wt1', 'wt2'):
-        rows = _genuine(bag, f'/{p}/platform/joint_states', release[p],
-                        release[p] + (n - 1) * 1_000_000)
+        window = (release[p], release[p] + (n - 1) * 1_000_000)
+        rows = _genuine(bag, f'/{p}/platform/joint_states', *window)
         k = np.array([(s - release[p]) // 1_000_000 for s, _ in rows])
         assert len(set(k.tolist())) == len(k) > 0.999 * n, f'{p}: samples missing or repeated'
         pos = np.array([m.position for _, m in rows])
@@ -314,11 +322,19 @@ def test_the_fuzzed_loop_follows_the_clean_reference(faults, bag):
             ref = reference.state[k + 1, axis]
             rms[p, name] = (np.sqrt(np.mean((pos[:, axis] * factor - ref) ** 2))
                             / np.sqrt(np.mean(ref ** 2)))
+        aero = np.array([(m.wrench.force.x, m.wrench.torque.y)
+                         for _, m in _genuine(bag, f'/{p}/aero/wrench', *window)])
+        assert len(aero) > 0.999 * n, f'{p}: rotor-load estimates missing'
+        peak[p] = np.abs(aero).max(axis=0)
     for name in ('surge', 'pitch'):
         print(f'{name}: RMS difference to the offline reference, clean WT1 '
               f'{100 * rms["wt1", name]:.2f} %, fuzzed WT2 {100 * rms["wt2", name]:.2f} %')
-        assert rms['wt1', name] < 0.05, 'the clean loop itself is off'
-        assert rms['wt2', name] <= rms['wt1', name] + FUZZED_EXCESS[name], name
+    print(f'rotor-load estimate peaks: clean WT1 {peak["wt1"][0]:.3f} N, {peak["wt1"][1]:.3f} '
+          f'N m; fuzzed WT2 {peak["wt2"][0]:.3f} N, {peak["wt2"][1]:.3f} N m')
+    for name in ('surge', 'pitch'):
+        assert rms['wt1', name] <= CLEAN_LOOP_RMS[name], f'the clean loop itself is off: {name}'
+        assert rms['wt2', name] <= CLEAN_LOOP_RMS[name], name
+    assert np.all(peak['wt2'] <= AERO_PEAK_RATIO * peak['wt1']), 'a fuzz value in the estimate'
 
 
 def _commands(bag, prefix, start, end):

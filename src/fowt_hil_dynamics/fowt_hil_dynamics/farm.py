@@ -53,6 +53,12 @@ for its control thread); a scenario may set ``realtime_priority`` per node (0: n
 TURBINE_RECORDER_POLL_S = 0.004
 """A turbine's recorder takes and writes its messages in batches this often: small enough not to
 hold up the next sample (~20 messages), large enough to run warm."""
+DEAD_NODE_TIMEOUT_S = 40.0
+"""s wall :meth:`FarmRun.restart_node` waits for a dead node to leave the ROS graph (the DDS lease
+of a killed participant, ~20 s, on a busy machine)."""
+LEASE_MARGIN_S = 1.0
+"""s wall between the runner seeing a dead node go and starting its replacement: every other
+participant drops the dead one on its own lease timer, at about the same moment."""
 PHASE_KINDS = ('decay', 'steady_wind')
 PHASE_QOS_DEPTH = 100
 """Phase markers are transient-local: a recorder that subscribes late still gets them all."""
@@ -221,12 +227,27 @@ class FarmRun:
         until its diagnostics arrive: discovery on a busy machine takes seconds, and a service
         request sent before the node has matched the runner's endpoints gets no answer. A process
         killed by SIGKILL leaves Fast DDS shared-memory ports behind that the others would go on
-        writing into if the new participant took the same port: the new one talks UDP only."""
+        writing into if the new participant took the same port: the new one talks UDP only.
+
+        A killed node stays in the graph until its participant's DDS lease runs out (~20 s after
+        the kill); the replacement starts only after that, plus ``LEASE_MARGIN_S``: one started
+        19.6 s after the kill heard no sample of its rig for the next 60 s and its tare answer
+        never reached the runner (1 of 4 fault-test runs); one started 21.8 s after it worked."""
         from diagnostic_msgs.msg import DiagnosticArray
 
         from .rosutil import STATUS_QOS
         if self.layout != 'per_node':
             raise RuntimeError('restart_node needs the per_node layout')
+        started = time.monotonic()
+        while (node, f'/{prefix}') in self.node.get_node_names_and_namespaces():
+            self._check_alive()
+            if time.monotonic() - started > DEAD_NODE_TIMEOUT_S:
+                raise RuntimeError(f'/{prefix}/{node} is still in the ROS graph after '
+                                   f'{DEAD_NODE_TIMEOUT_S:.0f} s: is its process still running?')
+            self._spin(0.1)
+        self._spin(LEASE_MARGIN_S)
+        self.log(f'[farm] /{prefix}/{node} left the graph; restarting it '
+                 f'({time.monotonic() - started:.1f} s wait)')
         heard = []
         sub = self.node.create_subscription(
             DiagnosticArray, names.DIAGNOSTICS,
