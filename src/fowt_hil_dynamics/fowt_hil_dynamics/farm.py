@@ -144,6 +144,17 @@ def load_scenario(name_or_path: str, _seen: tuple = ()) -> dict:
     return data
 
 
+def runner_services() -> dict[str, dict[str, type]]:
+    """The services :class:`FarmRun` calls, per turbine node: ``{node: {service: type}}``."""
+    from std_srvs.srv import SetBool, Trigger
+
+    from fowt_hil_msgs.srv import ResetState, SetMode
+    return {'force_estimator': {'tare': Trigger},
+            'dynamics': {'set_mode': SetMode, 'reset': ResetState},
+            'robot_command': {'arm': SetBool},
+            'forcing': {'apply': Trigger, 'release': Trigger}}
+
+
 def turbine_params(scenario: dict, index: int, identification_file: str | None) -> dict:
     """The params-file content of turbine ``index``: a section per node."""
     prefix = names.turbine_prefix(index)
@@ -177,6 +188,7 @@ class FarmRun:
         self.procs: list[process.ManagedProcess] = []
         self.shm_before = process.shm_snapshot()
         self.node = None
+        self._clients: dict[str, object] = {}
         self.events: list[dict] = []
         self._rig_time: dict[str, int] = {}
         self._rig_status: dict[str, object] = {}
@@ -253,6 +265,7 @@ class FarmRun:
             DiagnosticArray, names.DIAGNOSTICS,
             lambda m: heard.extend(s for s in m.status if s.name == f'{prefix}/{node}'),
             STATUS_QOS)
+        self.prepare_clients(prefix, [node])
         self.start_nodes(prefix, [node], env={'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'})
         try:
             deadline = time.monotonic() + timeout
@@ -353,6 +366,7 @@ class FarmRun:
             self._executor.shutdown()
             self.node.destroy_node()
             self.node = None
+            self._clients.clear()
         rclpy.try_shutdown()
 
     def _spin(self, seconds: float) -> None:
@@ -363,25 +377,49 @@ class FarmRun:
                 return
             self._executor.spin_once(timeout_sec=min(remaining, 0.05))
 
+    def _client(self, srv_type, name: str):
+        """The runner's client of service ``name``, made once and kept for the run.
+
+        A server answers a request only once it has matched the client's response reader, and
+        drops the answer otherwise (rmw_fastrtps: "failed to send response (timeout): client will
+        not receive response"). A client made just before its first call raced a restarted
+        node's discovery and lost its answer (1 of 6 fault-test runs today); a client that
+        exists before the node starts is in the endpoints the node learns when it joins."""
+        client = self._clients.get(name)
+        if client is None:
+            client = self._clients[name] = self.node.create_client(srv_type, name)
+        elif client.srv_type is not srv_type:
+            raise TypeError(f'service {name}: called as {srv_type.__name__}, its client is a '
+                            f'{client.srv_type.__name__}')
+        return client
+
+    def prepare_clients(self, prefix: str, nodes: list[str]) -> None:
+        """Make the clients of the services the runner calls on ``nodes`` of turbine
+        ``prefix`` (see :meth:`_client`); call it before the nodes start."""
+        services = runner_services()
+        for node in nodes:
+            for service, srv_type in services.get(node, {}).items():
+                self._client(srv_type, f'/{prefix}/{node}/{service}')
+
     def call(self, srv_type, name: str, request=None, timeout: float = 30.0):
         """Call a service and return its response; raise with the service's message on failure."""
-        client = self.node.create_client(srv_type, name)
-        try:
-            deadline = time.monotonic() + timeout
-            while not client.service_is_ready():
-                self._check_alive()
-                if time.monotonic() > deadline:
-                    raise RuntimeError(f'service {name} not available within {timeout:.0f} s')
-                self._spin(0.05)
-            future = client.call_async(request if request is not None else srv_type.Request())
-            while not future.done():
-                self._check_alive()
-                if time.monotonic() > deadline:
-                    raise RuntimeError(f'service {name} did not answer within {timeout:.0f} s')
-                self._executor.spin_once(timeout_sec=0.05)
-            response = future.result()
-        finally:
-            self.node.destroy_client(client)
+        client = self._client(srv_type, name)
+        deadline = time.monotonic() + timeout
+        while not client.service_is_ready():
+            self._check_alive()
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'service {name} not available within {timeout:.0f} s')
+            self._spin(0.05)
+        future = client.call_async(request if request is not None else srv_type.Request())
+        while not future.done():
+            self._check_alive()
+            if time.monotonic() > deadline:
+                client.remove_pending_request(future)
+                raise RuntimeError(f'service {name} did not answer within {timeout:.0f} s (a '
+                                   f'server that answered before it matched the client says '
+                                   f'"failed to send response" in its log)')
+            self._executor.spin_once(timeout_sec=0.05)
+        response = future.result()
         if hasattr(response, 'success') and not response.success:
             raise RuntimeError(f'{name} refused: {response.message}')
         return response
@@ -488,6 +526,7 @@ class FarmRun:
         self.procs = [p for p in self.procs if p not in rigs]
         nodes = list(TURBINE_NODES) + (['recorder'] if self.turbine_recorders else [])
         for prefix in self.prefixes:
+            self.prepare_clients(prefix, nodes)
             self.start_nodes(prefix, nodes)
         self.wait_for_nodes([(n, f'/{p}') for p in self.prefixes for n in nodes])
         self.log('[farm] graph up: ' + ', '.join(f'/{p}/{n}' for p in self.prefixes
