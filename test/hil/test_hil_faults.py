@@ -296,16 +296,16 @@ def test_the_fuzzed_loop_follows_the_clean_reference(faults, bag):
     ``CLEAN_LOOP_RMS`` of the motion's RMS, for WT1 (the clean control in the same graph) and WT2.
 
     A clean loop differs from the reference by its lightly damped pitch mode's response to the
-    load cell's noise and quantisation and to the compensation residual. Measured on 15 clean
-    loops (both turbines of 5 runs of this scenario without the fuzz, WT1 of 5 fuzzed runs):
-    surge 0.32-0.61 % (mean 0.45, SD 0.08), pitch 2.3-3.6 % (mean 2.93, SD 0.38); the bound is
-    mean + 5 SD, rounded up (fuzzed WT2, 5 runs: surge 0.42-0.70 %, pitch 2.7-3.9 %). The two
+    load cell's noise and quantisation and to the compensation residual. Measured on 18 clean
+    loops (both turbines of 5 runs of this scenario without the fuzz, WT1 of 8 fuzzed runs):
+    surge 0.29-0.61 % (mean 0.43, SD 0.09), pitch 2.3-3.6 % (mean 2.91, SD 0.38); the bound is
+    mean + 5 SD, rounded up (fuzzed WT2, 8 runs: surge 0.29-0.70 %, pitch 2.4-3.9 %). The two
     turbines of one run are not alike in this (their errors correlate by -0.2 to 0.5), so WT1's
     value is no yardstick for WT2's: WT1 + 1 point failed once in CI (pitch 2.85 / 3.90 %).
     An accepted absurd fuzz value (1e3 or more, in N, N m, m or rad) would be far beyond the
     bound. At the estimator one also shows in the rotor-load estimate (parked rotor, still
     air): WT2's peak must stay within ``AERO_PEAK_RATIO`` of WT1's (WT2 / WT1, 5 clean runs
-    0.86-1.32, 5 fuzzed 0.76-1.33; peaks 0.21-0.30 N, 0.18-0.25 N m)."""
+    0.86-1.32, 7 fuzzed 0.84-1.33; peaks 0.21-0.30 N, 0.18-0.25 N m)."""
     release = {e['turbine']: e['stamp_ns'] for e in faults['events'] if e['event'] == 'release'}
     n = round(RECORD * 1000)
     reference = decay_records({'ref': load_floater()}, scaling.to_full(RECORD, 'time'),
