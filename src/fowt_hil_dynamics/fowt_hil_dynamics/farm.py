@@ -25,6 +25,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 
@@ -251,12 +252,10 @@ class FarmRun:
         if self.layout != 'per_node':
             raise RuntimeError('restart_node needs the per_node layout')
         started = time.monotonic()
-        while (node, f'/{prefix}') in self.node.get_node_names_and_namespaces():
-            self._check_alive()
-            if time.monotonic() - started > DEAD_NODE_TIMEOUT_S:
-                raise RuntimeError(f'/{prefix}/{node} is still in the ROS graph after '
-                                   f'{DEAD_NODE_TIMEOUT_S:.0f} s: is its process still running?')
-            self._spin(0.1)
+        self._wait_until(
+            lambda: (node, f'/{prefix}') not in self.node.get_node_names_and_namespaces(),
+            DEAD_NODE_TIMEOUT_S, lambda: f'/{prefix}/{node} is still in the ROS graph after '
+            f'{DEAD_NODE_TIMEOUT_S:.0f} s: is its process still running?', 0.1)
         self._spin(LEASE_MARGIN_S)
         self.log(f'[farm] /{prefix}/{node} left the graph; restarting it '
                  f'({time.monotonic() - started:.1f} s wait)')
@@ -268,26 +267,16 @@ class FarmRun:
         self.prepare_clients(prefix, [node])
         self.start_nodes(prefix, [node], env={'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'})
         try:
-            deadline = time.monotonic() + timeout
-            while not heard:
-                self._check_alive()
-                if time.monotonic() > deadline:
-                    raise RuntimeError(f'/{prefix}/{node} restarted but not heard within '
-                                       f'{timeout:.0f} s')
-                self._spin(0.1)
+            self._wait_until(lambda: bool(heard), timeout, lambda: f'/{prefix}/{node} restarted '
+                             f'but not heard within {timeout:.0f} s', 0.1)
         finally:
             self.node.destroy_subscription(sub)
 
     def wait_for_nodes(self, expected: list[tuple[str, str]], timeout: float = 30.0) -> None:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            self._check_alive()
-            missing = set(expected) - set(self.node.get_node_names_and_namespaces())
-            if not missing:
-                return
-            self._spin(0.1)
-        raise RuntimeError(f'nodes not up within {timeout:.0f} s: {sorted(missing)}; see '
-                           f'{self.out / "logs"}')
+        def missing() -> set:
+            return set(expected) - set(self.node.get_node_names_and_namespaces())
+        self._wait_until(lambda: not missing(), timeout, lambda: f'nodes not up within '
+                         f'{timeout:.0f} s: {sorted(missing())}; see {self.out / "logs"}', 0.1)
 
     def _check_alive(self) -> None:
         dead = [p for p in self.procs if not p.alive() and p.report is None]
@@ -377,13 +366,24 @@ class FarmRun:
                 return
             self._executor.spin_once(timeout_sec=min(remaining, 0.05))
 
+    def _wait_until(self, done: Callable[[], bool], timeout: float, failure: Callable[[], str],
+                    period: float = 0.05) -> None:
+        """Spin until ``done()``; raise ``RuntimeError(failure())`` after ``timeout`` s (wall),
+        and at once when a process of the run has died."""
+        deadline = time.monotonic() + timeout
+        while not done():
+            self._check_alive()
+            if time.monotonic() > deadline:
+                raise RuntimeError(failure())
+            self._spin(period)
+
     def _client(self, srv_type, name: str):
         """The runner's client of service ``name``, made once and kept for the run.
 
         A server answers a request only once it has matched the client's response reader, and
         drops the answer otherwise (rmw_fastrtps: "failed to send response (timeout): client will
         not receive response"). A client made just before its first call raced a restarted
-        node's discovery and lost its answer (1 of 6 fault-test runs today); a client that
+        node's discovery and lost its answer (1 of 6 fault-test runs); a client that
         exists before the node starts is in the endpoints the node learns when it joins."""
         client = self._clients.get(name)
         if client is None:
@@ -405,32 +405,24 @@ class FarmRun:
         """Call a service and return its response; raise with the service's message on failure."""
         client = self._client(srv_type, name)
         deadline = time.monotonic() + timeout
-        while not client.service_is_ready():
-            self._check_alive()
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'service {name} not available within {timeout:.0f} s')
-            self._spin(0.05)
+        self._wait_until(client.service_is_ready, timeout,
+                         lambda: f'service {name} not available within {timeout:.0f} s')
         future = client.call_async(request if request is not None else srv_type.Request())
-        while not future.done():
-            self._check_alive()
-            if time.monotonic() > deadline:
-                client.remove_pending_request(future)
-                raise RuntimeError(f'service {name} did not answer within {timeout:.0f} s (a '
-                                   f'server that answered before it matched the client says '
-                                   f'"failed to send response" in its log)')
-            self._executor.spin_once(timeout_sec=0.05)
+        try:
+            self._wait_until(future.done, deadline - time.monotonic(), lambda: (
+                f'service {name} did not answer within {timeout:.0f} s (a server that answered '
+                f'before it matched the client says "failed to send response" in its log)'))
+        except RuntimeError:
+            client.remove_pending_request(future)
+            raise
         response = future.result()
         if hasattr(response, 'success') and not response.success:
             raise RuntimeError(f'{name} refused: {response.message}')
         return response
 
     def rig_time(self, prefix: str, timeout: float = 30.0) -> int:
-        deadline = time.monotonic() + timeout
-        while prefix not in self._rig_time:
-            self._check_alive()
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'no rig status from {prefix} within {timeout:.0f} s')
-            self._spin(0.05)
+        self._wait_until(lambda: prefix in self._rig_time, timeout,
+                         lambda: f'no rig status from {prefix} within {timeout:.0f} s')
         return self._rig_time[prefix]
 
     def wait_rig_time(self, targets: dict[str, int], label: str, expected_s: float) -> None:

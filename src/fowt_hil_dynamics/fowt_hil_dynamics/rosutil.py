@@ -512,9 +512,9 @@ class _ProcessLoop:
         make each publish cost ~11 us more per such reader (41 against 12 us with three)."""
         changed = False
         for entry in entries:
-            local = self._local_publishers.get(entry.sub.topic_name, 0)
             if not entry.owner._attached:
                 continue
+            local = self._local_publishers.get(entry.sub.topic_name, 0)
             quiet = bool(local) and entry.stamped and local >= max(
                 entry.sub.get_publisher_count(),
                 entry.owner._node.count_publishers(entry.sub.topic_name))
